@@ -198,8 +198,8 @@ std::vector<ContactScalingRow> run_contact_scaling(const ContactScalingOptions& 
     for (std::size_t i = 0; i < bed.shapes.size(); ++i) {
       const Vec3 axis = bed.state.q[i] * Vec3(0.0, 0.0, bed.shapes[i].half_length);
       const SpheroCylinder el{bed.state.x[i] - axis, bed.state.x[i] + axis, radius};
-      row.wall_contacts += plane_element_contact(bed.walls[0].plane, el).has_value();
-      row.wall_contacts += cylinder_element_contact(bed.walls[1].cylinder, el).has_value();
+      row.wall_contacts += plane_element_contacts(bed.walls[0].plane, el).count > 0;
+      row.wall_contacts += cylinder_element_contacts(bed.walls[1].cylinder, el).count > 0;
     }
 
     // Verlet-list build: ContactModel construction, less that of a model without bodies (the

@@ -1,5 +1,6 @@
 #include "contact_geometry.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "closest_points.hpp"
@@ -80,39 +81,67 @@ std::optional<ContactGeometry> element_element_contact(const SpheroCylinder& a,
   return convex_pair(cp.point_p, a.radius, cp.point_q, b.radius, fallback);
 }
 
-std::optional<ContactGeometry> plane_element_contact(const Plane& plane, const SpheroCylinder& b) {
-  const double h0 = signed_distance(plane, b.start);
-  const double h1 = signed_distance(plane, b.end);
-  Vec3 x;
-  double h;
-  if (std::abs(h0 - h1) <= wall_parallel_tolerance * b.radius) {
-    x = 0.5 * (b.start + b.end);
-    h = 0.5 * (h0 + h1);
-  } else if (h0 < h1) {
-    x = b.start;
-    h = h0;
-  } else {
-    x = b.end;
-    h = h1;
+namespace {
+
+/// The two caps of an element against a wall, from their geometries (empty: not touching):
+/// shares 1 - w/2 (deeper) and w/2 (shallower), w = clamp(d_shallow / d_deep, 0, 1).
+ContactPoints cap_contacts(const std::optional<ContactGeometry>& start,
+                           const std::optional<ContactGeometry>& end) {
+  ContactPoints points;
+  if (!start && !end) return points;
+  if (!start || !end) {
+    points.add(start ? *start : *end, 1.0, start ? 0 : 1);
+    return points;
   }
-  const double overlap = b.radius - h;
-  if (!(overlap > 0.0)) return std::nullopt;
-  return wall_pair(plane.normal, overlap, x - h * plane.normal, x, b.radius, b.radius);
+  const bool start_deeper = start->overlap >= end->overlap;
+  const ContactGeometry& deep = start_deeper ? *start : *end;
+  const ContactGeometry& shallow = start_deeper ? *end : *start;
+  const double w = std::clamp(shallow.overlap / deep.overlap, 0.0, 1.0);
+  points.add(*start, start_deeper ? 1.0 - 0.5 * w : 0.5 * w, 0);
+  points.add(*end, start_deeper ? 0.5 * w : 1.0 - 0.5 * w, 1);
+  return points;
 }
 
-std::optional<ContactGeometry> cylinder_element_contact(const Cylinder& wall,
-                                                        const SpheroCylinder& b) {
-  const Vec3 rho0 = radial(wall, b.start);
-  const Vec3 rho1 = radial(wall, b.end);
-  const Vec3 fallback = any_perpendicular(wall.axis);
-  if ((rho0 - rho1).norm() <= wall_parallel_tolerance * b.radius) {
-    return cylinder_point_contact(wall, 0.5 * (b.start + b.end), 0.5 * (rho0 + rho1), b.radius,
-                                  fallback);
+}  // namespace
+
+ContactPoints plane_element_contacts(const Plane& plane, const SpheroCylinder& b) {
+  return cap_contacts(plane_sphere_contact(plane, Sphere{b.start, b.radius}),
+                      plane_sphere_contact(plane, Sphere{b.end, b.radius}));
+}
+
+ContactPoints cylinder_element_contacts(const Cylinder& wall, const SpheroCylinder& b) {
+  return cap_contacts(cylinder_sphere_contact(wall, Sphere{b.start, b.radius}),
+                      cylinder_sphere_contact(wall, Sphere{b.end, b.radius}));
+}
+
+ContactPoints element_element_contacts(const SpheroCylinder& a, const SpheroCylinder& b) {
+  ContactPoints points;
+  const std::optional<ContactGeometry> closest = element_element_contact(a, b);
+  if (!closest) return points;
+  // The overlap interval on A: where B's axis projects onto A's, clipped to A (an end of A
+  // when the projection misses it). Its ends against B's axis.
+  const Vec3 da = a.end - a.start;
+  const double len2 = da.squaredNorm();
+  double w = 0.0;
+  std::optional<ContactGeometry> ends[2];
+  if (len2 > 0.0) {
+    const double u0 = std::clamp((b.start - a.start).dot(da) / len2, 0.0, 1.0);
+    const double u1 = std::clamp((b.end - a.start).dot(da) / len2, 0.0, 1.0);
+    const double u[2] = {std::min(u0, u1), std::max(u0, u1)};
+    for (int k = 0; k < 2; ++k) {
+      const Vec3 p = a.start + u[k] * da;
+      const Vec3 q = b.start + closest_parameter_on_segment(p, b.start, b.end) * (b.end - b.start);
+      ends[k] = convex_pair(p, a.radius, q, b.radius, closest->normal);
+    }
+    if (ends[0] && ends[1])
+      w = std::clamp(std::min(ends[0]->overlap, ends[1]->overlap) / closest->overlap, 0.0, 1.0);
   }
-  if (rho1.squaredNorm() > rho0.squaredNorm()) {
-    return cylinder_point_contact(wall, b.end, rho1, b.radius, fallback);
+  if (w < 1.0) points.add(*closest, 1.0 - w, 0);
+  if (w > 0.0) {
+    points.add(*ends[0], 0.5 * w, 1);
+    points.add(*ends[1], 0.5 * w, 2);
   }
-  return cylinder_point_contact(wall, b.start, rho0, b.radius, fallback);
+  return points;
 }
 
 std::optional<ContactGeometry> plane_sphere_contact(const Plane& plane, const Sphere& b) {

@@ -22,6 +22,7 @@
 ///   R* = sqrt(R' R''), 1/R' = 1/r - 1/R_c, R'' = r, i.e. R* = r sqrt(R_c / (R_c - r)) (-> r for
 ///   R_c >> r).
 
+#include <array>
 #include <optional>
 
 #include "model/so3.hpp"
@@ -67,29 +68,69 @@ struct Cylinder {
 /// Signed distance of x from the plane, m (> 0 on the free side).
 double signed_distance(const Plane& plane, const Vec3& x);
 
-/// Relative tolerance (times the element radius) under which both ends of an element are equally
-/// deep against a wall; then the contact sits at the element's midpoint.
-inline constexpr double wall_parallel_tolerance = 1e-9;
-
-/// Two elements: closest points of the axes (closest_points_segments), overlap r_a + r_b - d.
+/// Two elements, closest points of the axes (closest_points_segments): overlap r_a + r_b - d.
 /// When the axes intersect (d = 0) the normal is axis_a x axis_b (or any perpendicular of axis_a
-/// when they are also parallel): swapping A and B flips it, as it should.
+/// when they are also parallel): swapping A and B flips it, as it should. This is the single
+/// contact of two crossing elements; element_element_contacts() adds the near-parallel ones.
 std::optional<ContactGeometry> element_element_contact(const SpheroCylinder& a,
                                                        const SpheroCylinder& b);
 
-/// Plane and element. The axis point is the deeper end: the signed distance is linear along the
-/// axis, so its minimum is at an end, and applying the force there makes it the exact gradient of
-/// the contact energy (conservative, the energy budget closes). When both ends are equally deep
-/// (within wall_parallel_tolerance r, e.g. a fiber lying flat) the whole axis is the deepest part
-/// and the point is its midpoint, so a flat-lying element feels no spurious torque.
-std::optional<ContactGeometry> plane_element_contact(const Plane& plane, const SpheroCylinder& b);
+// --- contacts of an element: continuous in the configuration ----------------------------------
+//
+// The closest points of an element and a wall (or of two elements) jump from one end of the
+// element to the other when it turns through parallel: a flat-lying element has its whole axis
+// at one depth. A single contact point there makes the torque jump by F l / 2, and the
+// shallower end carries nothing even when it overlaps. So a pair touches at up to three
+// points, each with a share of the pair's law (a share s scales the Hertz and Mindlin
+// stiffnesses and the damping mass by s, so each point keeps the pair's restitution):
+//
+// - element and wall (plane, plate, inside of a cylinder): one point per end cap, the cap's
+//   sphere (radius r, centre at the axis end) against the wall. A plane's depth is linear and a
+//   cylinder's radial distance convex along the axis, so the caps are always the deepest
+//   points. With the cap overlaps d_deep >= d_shallow and w = clamp(d_shallow / d_deep, 0, 1):
+//   the deeper cap carries 1 - w/2 and the shallower w/2. A flat element (w = 1) is carried
+//   half by each cap, so in total it feels the law of one sphere of radius r and the element's
+//   mass, as a midpoint contact would, without a torque; an element standing on one end
+//   (w = 0) feels the full Hertz law of its cap; in between the shares move continuously.
+// - two elements: the closest-point contact (share 1 - w) and the two ends of the overlap
+//   interval (share w/2 each). The interval is the part of A's axis onto which B's axis
+//   projects (an end of A when the projection misses A); at each of its ends, A's axis point
+//   against B's axis gives an overlap d_k, and w = clamp(min(d_0, d_1) / d_closest, 0, 1).
+//   Parallel side by side (w = 1) the pair touches at both ends of the interval; crossing at a
+//   steep angle the interval ends are out of reach (w = 0) and only the closest points touch;
+//   perpendicular, the interval shrinks to the closest point and the two halves make one whole.
+//
+// The shares are functions of the overlaps, so the force is continuous but, where the shares
+// change (tilting away from flat or parallel), not exactly the gradient of the sum of share x
+// Hertz energy. Flat, parallel and single-point contacts are conservative. (Side by side,
+// cylinders make a line contact, stiffer than any point law; we keep the Hertz point law of the
+// sphero-cylinder's radius, as Guo et al. (2013) and bonded-sphere fibers do, and spread it
+// continuously.)
 
-/// Inside of a cylinder wall and element: contact where radial distance + r > R_c. The radial
-/// distance is convex along the axis, so its maximum is at an end: the deeper end is used (start on
-/// a tie). An element parallel to the wall's axis (both radial vectors equal within
-/// wall_parallel_tolerance r) uses its midpoint, as for the plane.
-std::optional<ContactGeometry> cylinder_element_contact(const Cylinder& wall,
-                                                        const SpheroCylinder& b);
+/// One contact point of a pair: its geometry, its share of the pair's law, and its slot, which
+/// identifies it from step to step (its Mindlin history persists by slot).
+struct ContactPoint {
+  ContactGeometry geometry;
+  double share = 1.0;  ///< in (0, 1]
+  int slot = 0;        ///< element-wall: 0 start cap, 1 end cap; element-element: 0 closest,
+                       ///< 1 and 2 the interval ends; sphere pairs: 0
+};
+
+inline constexpr int max_contact_points = 3;
+
+/// The touching points of one pair (count <= max_contact_points, shares summing to 1).
+struct ContactPoints {
+  std::array<ContactPoint, max_contact_points> point;
+  int count = 0;
+  void add(const ContactGeometry& g, double share, int slot) { point[count++] = {g, share, slot}; }
+};
+
+/// Plane and element: one point per overlapping end cap (see above).
+ContactPoints plane_element_contacts(const Plane& plane, const SpheroCylinder& b);
+/// Inside of a cylinder wall and element: one point per overlapping end cap (see above).
+ContactPoints cylinder_element_contacts(const Cylinder& wall, const SpheroCylinder& b);
+/// Two elements: closest points and the ends of the overlap interval (see above).
+ContactPoints element_element_contacts(const SpheroCylinder& a, const SpheroCylinder& b);
 
 std::optional<ContactGeometry> plane_sphere_contact(const Plane& plane, const Sphere& b);
 std::optional<ContactGeometry> cylinder_sphere_contact(const Cylinder& wall, const Sphere& b);

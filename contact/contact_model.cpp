@@ -14,13 +14,24 @@ namespace {
 
 constexpr double inf = std::numeric_limits<double>::infinity();
 
+/// Radius of a sphere about the body origin that holds the shape.
 double bounding_radius(const ContactShape& c) {
-  return c.kind == ContactShape::Kind::element ? c.radius + c.half_length : c.radius;
+  return c.kind == ContactShape::Kind::element
+             ? c.radius + c.half_length + std::abs(c.centre_offset)
+             : c.radius;
+}
+
+/// Reach of the shape from the body origin along a rotation (the lever arm of its farthest
+/// axis point), m.
+double axis_reach(const ContactShape& c) {
+  return c.half_length + std::abs(c.centre_offset);
 }
 
 SpheroCylinder element_at(const ContactShape& c, const State& s, int i) {
-  const Vec3 axis = s.q[i].normalized() * Vec3(0.0, 0.0, c.half_length);
-  return {s.x[i] - axis, s.x[i] + axis, c.radius};
+  const Quat q = s.q[i].normalized();
+  const Vec3 centre = s.x[i] + q * Vec3(0.0, 0.0, c.centre_offset);
+  const Vec3 axis = q * Vec3(0.0, 0.0, c.half_length);
+  return {centre - axis, centre + axis, c.radius};
 }
 
 // --- performance helpers -------------------------------------------------------------------
@@ -50,7 +61,7 @@ struct alignas(64) ThreadList {
   std::vector<T> items;
 };
 
-/// What the pre-test of a pair needs of a body, on one cache line: centre, half axis (as
+/// What the pre-test of a pair needs of a body, on one cache line: axis midpoint, half axis (as
 /// element_at() computes them, so start/end = x -/+ axis are element_at()'s bit for bit),
 /// radius, and half length (< 0: not an element).
 struct alignas(64) Capsule {
@@ -77,7 +88,9 @@ void fill_capsules(const std::vector<ContactShape>& shapes, const State& s,
     k.x = s.x[i];
     k.radius = c.radius;
     if (c.kind == ContactShape::Kind::element) {
-      k.axis = s.q[i].normalized() * Vec3(0.0, 0.0, c.half_length);  // as element_at()
+      const Quat q = s.q[i].normalized();  // as element_at()
+      k.x = s.x[i] + q * Vec3(0.0, 0.0, c.centre_offset);
+      k.axis = q * Vec3(0.0, 0.0, c.half_length);
       k.half_length = c.half_length;
     } else {
       k.axis = Vec3::Zero();
@@ -93,7 +106,7 @@ void fill_capsules(const std::vector<ContactShape>& shapes, const State& s,
 /// projections leave a gap |d| - (|axis_a.d| + |axis_b.d|) / |d| > r_a + r_b, and along
 /// n = axis_a x axis_b, where they leave |d.n| / |n| > r_a + r_b (each way the axes are farther
 /// apart than r_a + r_b). Then the narrow phase's own test on the same axes:
-/// element_element_contact() finds a contact exactly when the closest axis points are closer
+/// element_element_contacts() finds a contact exactly when the closest axis points are closer
 /// than r_a + r_b.
 bool elements_may_touch(const Capsule& a, const Capsule& b) {
   const double touch = a.radius + b.radius;
@@ -171,13 +184,24 @@ ContactModel::ContactModel(std::vector<ContactShape> shapes, std::vector<BodyIne
       if (c.kind != ContactShape::Kind::plate) r = std::min(r, c.radius);
     settings_.skin = std::isfinite(r) ? 0.5 * r : 1e-3;
   }
+  mass_.resize(shapes_.size());
+  exclusion_.assign(shapes_.size(), 1);
+  for (std::size_t i = 0; i < shapes_.size(); ++i) {
+    mass_[i] = inertia_[i].motion == Motion::fixed ? inf : inertia_[i].mass;
+    const ContactShape& c = shapes_[i];
+    if (c.kind == ContactShape::Kind::element && c.half_length > 0.0)
+      exclusion_[i] = std::max(
+          1, static_cast<int>(
+                 std::ceil((2.0 * c.radius + settings_.skin) / (2.0 * c.half_length) - 1e-12)));
+  }
   build_list(initial);
 }
 
-std::uint64_t ContactModel::key(const Pair& p) {
-  // walls are encoded as negative a; shift so every id is non-negative
+std::uint64_t ContactModel::key(const Pair& p, int slot) {
+  // walls are encoded as negative a; shift so every id is non-negative. Body indices stay below
+  // 2^30, so the slot (0..2) takes the top two bits of the low word.
   const auto a = static_cast<std::uint64_t>(static_cast<std::int64_t>(p.a) + (1LL << 31));
-  const auto b = static_cast<std::uint64_t>(p.b);
+  const auto b = static_cast<std::uint64_t>(p.b) | (static_cast<std::uint64_t>(slot) << 30);
   return (a << 32) | b;
 }
 
@@ -215,10 +239,18 @@ Vec3 ContactModel::point_velocity(const State& s, int body, const Vec3& point) c
   return s.v[body] + s.w[body].cross(point - s.x[body]);
 }
 
-bool ContactModel::evaluate(const Pair& pair, double t, const State& s, Evaluated& e) const {
+namespace {
+ContactPoints single(const std::optional<ContactGeometry>& g) {
+  ContactPoints points;
+  if (g) points.add(*g, 1.0, 0);
+  return points;
+}
+}  // namespace
+
+bool ContactModel::evaluate(const Pair& pair, double t, const State& s, EvaluatedPair& e) const {
   using Kind = ContactShape::Kind;
   const ContactShape& sb = shapes_[pair.b];
-  std::optional<ContactGeometry> g;
+  ContactPoints points;
   int mat_a;
   if (pair.a < 0) {  // static wall
     const ContactWall& w = walls_[-1 - pair.a];
@@ -226,10 +258,12 @@ bool ContactModel::evaluate(const Pair& pair, double t, const State& s, Evaluate
     const bool plane = w.kind == ContactWall::Kind::plane;
     if (sb.kind == Kind::element) {
       const SpheroCylinder el = element_at(sb, s, pair.b);
-      g = plane ? plane_element_contact(w.plane, el) : cylinder_element_contact(w.cylinder, el);
+      points =
+          plane ? plane_element_contacts(w.plane, el) : cylinder_element_contacts(w.cylinder, el);
     } else {
       const Sphere sp{s.x[pair.b], sb.radius};
-      g = plane ? plane_sphere_contact(w.plane, sp) : cylinder_sphere_contact(w.cylinder, sp);
+      points = single(plane ? plane_sphere_contact(w.plane, sp)
+                            : cylinder_sphere_contact(w.cylinder, sp));
     }
   } else {
     const ContactShape& sa = shapes_[pair.a];
@@ -239,36 +273,51 @@ bool ContactModel::evaluate(const Pair& pair, double t, const State& s, Evaluate
       // points to the side the other body's centre is on.
       const double side = sa.normal.dot(s.x[pair.b] - s.x[pair.a]) >= 0.0 ? 1.0 : -1.0;
       const Plane pl{s.x[pair.a], side * sa.normal};
-      g = sb.kind == Kind::element ? plane_element_contact(pl, element_at(sb, s, pair.b))
-                                   : plane_sphere_contact(pl, Sphere{s.x[pair.b], sb.radius});
+      points = sb.kind == Kind::element
+                   ? plane_element_contacts(pl, element_at(sb, s, pair.b))
+                   : single(plane_sphere_contact(pl, Sphere{s.x[pair.b], sb.radius}));
     } else if (sa.kind == Kind::sphere) {
       const Sphere sp{s.x[pair.a], sa.radius};
-      g = sb.kind == Kind::element ? sphere_element_contact(sp, element_at(sb, s, pair.b))
-                                   : sphere_sphere_contact(sp, Sphere{s.x[pair.b], sb.radius});
+      points = single(sb.kind == Kind::element
+                          ? sphere_element_contact(sp, element_at(sb, s, pair.b))
+                          : sphere_sphere_contact(sp, Sphere{s.x[pair.b], sb.radius}));
     } else {  // element - element (b is an element too: pairs are ordered so)
-      g = element_element_contact(element_at(sa, s, pair.a), element_at(sb, s, pair.b));
+      points = element_element_contacts(element_at(sa, s, pair.a), element_at(sb, s, pair.b));
     }
   }
-  if (!g) return false;
-  e.g = *g;
-  e.p = make_pair_properties(material_pairs_[mat_a][sb.material], g->curvature_radius,
-                             effective_mass(point_mass(s, pair.a, g->point, g->normal),
-                                            point_mass(s, pair.b, g->point, g->normal)));
-  e.v_rel = point_velocity(s, pair.b, g->point) - point_velocity(s, pair.a, g->point);
-  const auto it = records_.find(key(pair));
-  if (it == records_.end()) {
-    e.history = ContactHistory{};
-  } else {
-    const Record& r = it->second;
-    e.history = advance_history(e.p, e.g, 0.5 * (r.v_rel + e.v_rel), r.committed, t - r.t);
+  e.count = points.count;
+  if (points.count == 0) return false;
+  const MaterialPair& materials = material_pairs_[mat_a][sb.material];
+  const double pair_mass = effective_mass(pair.a < 0 ? inf : mass_[pair.a], mass_[pair.b]);
+  const Vec3 w_a = pair.a < 0 ? Vec3::Zero() : s.w[pair.a];
+  for (int k = 0; k < points.count; ++k) {
+    const ContactPoint& cp = points.point[k];
+    Evaluated& ev = e.point[k];
+    ev.g = cp.geometry;
+    ev.slot = cp.slot;
+    // The share scales stiffnesses and damping mass alike (ContactPoint).
+    ev.p = make_pair_properties(materials, cp.geometry.curvature_radius, cp.share * pair_mass);
+    ev.p.E_star *= cp.share;
+    ev.p.G_star *= cp.share;
+    ev.v_rel = point_velocity(s, pair.b, ev.g.point) - point_velocity(s, pair.a, ev.g.point);
+    ev.spin = 0.5 * (w_a + s.w[pair.b]).dot(ev.g.normal);
+    const auto it = records_.find(key(pair, cp.slot));
+    if (it == records_.end()) {
+      ev.history = ContactHistory{};
+    } else {
+      const Record& r = it->second;
+      const double dt = t - r.t;
+      ev.history = advance_history(ev.p, ev.g, 0.5 * (r.v_rel + ev.v_rel), r.committed, dt,
+                                   0.5 * (r.spin + ev.spin) * dt);
+    }
   }
   return true;
 }
 
 void ContactModel::add_forces(double t, const State& s, Forces& out) const {
-  // In parallel: the force of every touching pair, kept per thread in pair order. Then serially,
-  // in pair order, the sums per body (from zero, then added to `out`): the serial sums, exactly.
-  // (One barrier, as the former per-thread arrays' critical section.)
+  // In parallel: the force of every touching point, kept per thread in pair order. Then
+  // serially, in pair order, the sums per body (from zero, then added to `out`): the serial
+  // sums, exactly. (One barrier, as the former per-thread arrays' critical section.)
   struct Contribution {
     int a, b;
     Vec3 force_on_b, torque_a, torque_b;
@@ -306,16 +355,19 @@ void ContactModel::add_forces(double t, const State& s, Forces& out) const {
       prefetch_capsules(capsules, pairs_, k, last);
       const Pair& pair = pairs_[k];
       if (!may_touch(capsules, pair.a, pair.b)) continue;
-      Evaluated e;
+      EvaluatedPair e;
       if (!evaluate(pair, t, s, e)) continue;
-      const ContactForceResult r = hertz_mindlin_force(e.p, e.g, e.v_rel, e.history);
-      Contribution& c = list.emplace_back();
-      c.a = pair.a;
-      c.b = pair.b;
-      c.force_on_b = r.force_on_b;
-      c.torque_b = (e.g.point - s.x[pair.b]).cross(r.force_on_b);
-      if (pair.a >= 0) c.torque_a = (e.g.point - s.x[pair.a]).cross(r.force_on_b);
-      c.dissipation = r.dissipation_power;
+      for (int m = 0; m < e.count; ++m) {
+        const Evaluated& ev = e.point[m];
+        const ContactForceResult r = hertz_mindlin_force(ev.p, ev.g, ev.v_rel, ev.history);
+        Contribution& c = list.emplace_back();
+        c.a = pair.a;
+        c.b = pair.b;
+        c.force_on_b = r.force_on_b;
+        c.torque_b = (ev.g.point - s.x[pair.b]).cross(r.force_on_b);
+        if (pair.a >= 0) c.torque_a = (ev.g.point - s.x[pair.a]).cross(r.force_on_b);
+        c.dissipation = r.dissipation_power;
+      }
     }
     if (id == 0) team = parts;
   }
@@ -339,12 +391,18 @@ void ContactModel::add_forces(double t, const State& s, Forces& out) const {
 double ContactModel::elastic_energy(const State& s) const {
   double energy = 0.0;
   for (const Pair& pair : pairs_) {
-    Evaluated e;
-    // energy of the committed state: the spring as committed (t = its commit time)
-    const auto it = records_.find(key(pair));
-    const double t = it == records_.end() ? 0.0 : it->second.t;
-    if (evaluate(pair, t, s, e))
-      energy += hertz_mindlin_force(e.p, e.g, e.v_rel, e.history).elastic_energy;
+    // energy of the committed state: each spring as committed (t = its commit time)
+    double t = 0.0;
+    for (int slot = 0; slot < max_contact_points; ++slot) {
+      const auto it = records_.find(key(pair, slot));
+      if (it != records_.end()) t = it->second.t;
+    }
+    EvaluatedPair e;
+    if (!evaluate(pair, t, s, e)) continue;
+    for (int m = 0; m < e.count; ++m) {
+      const Evaluated& ev = e.point[m];
+      energy += hertz_mindlin_force(ev.p, ev.g, ev.v_rel, ev.history).elastic_energy;
+    }
   }
   return energy;
 }
@@ -356,15 +414,16 @@ std::vector<double> ContactModel::target_normal_forces(double t, const State& s)
     if (shapes_[i].kind == ContactShape::Kind::plate) plate_slot[i] = plates++;
   std::vector<double> forces(plates + walls_.size(), 0.0);
   for (const Pair& pair : pairs_) {
-    Evaluated e;
+    if (pair.a >= 0 && plate_slot[pair.a] < 0) continue;
+    EvaluatedPair e;
     if (!evaluate(pair, t, s, e)) continue;
-    const ContactForceResult r = hertz_mindlin_force(e.p, e.g, e.v_rel, e.history);
-    // the normal points from A (wall or plate) to B; A receives -force_on_b
-    const double pressing = r.force_on_b.dot(e.g.normal);
-    if (pair.a < 0)
-      forces[plates + (-1 - pair.a)] += pressing;
-    else if (plate_slot[pair.a] >= 0)
-      forces[plate_slot[pair.a]] += pressing;
+    double& target = pair.a < 0 ? forces[plates + (-1 - pair.a)] : forces[plate_slot[pair.a]];
+    for (int m = 0; m < e.count; ++m) {
+      const Evaluated& ev = e.point[m];
+      const ContactForceResult r = hertz_mindlin_force(ev.p, ev.g, ev.v_rel, ev.history);
+      // the normal points from A (wall or plate) to B; A receives -force_on_b
+      target += r.force_on_b.dot(ev.g.normal);
+    }
   }
   return forces;
 }
@@ -391,9 +450,12 @@ void ContactModel::commit_step(double t, double /*dt*/, const State& s) {
       prefetch_capsules(capsules, pairs_, k, last);
       const Pair& pair = pairs_[k];
       if (!may_touch(capsules, pair.a, pair.b)) continue;
-      Evaluated e;
+      EvaluatedPair e;
       if (!evaluate(pair, t, s, e)) continue;
-      list.emplace_back(key(pair), Record{e.history, e.v_rel, t});
+      for (int m = 0; m < e.count; ++m) {
+        const Evaluated& ev = e.point[m];
+        list.emplace_back(key(pair, ev.slot), Record{ev.history, ev.v_rel, ev.spin, t});
+      }
     }
     if (id == 0) team = parts;
   }
@@ -415,36 +477,45 @@ double ContactModel::step_limit(const State& s) const {
   double limit = inf;
   // No body may cross more than half the skin in one step, or the Verlet list could miss a pair.
   for (std::size_t i = 0; i < shapes_.size(); ++i) {
-    const double speed = s.v[i].norm() + s.w[i].norm() * shapes_[i].half_length;
+    const double speed = s.v[i].norm() + s.w[i].norm() * axis_reach(shapes_[i]);
     if (speed > 0.0) limit = std::min(limit, 0.5 * settings_.skin / speed);
   }
-  // Touching pairs: omega^2 <= max over bodies of sum over its contacts of k_eff (1/m_a + 1/m_b),
-  // with the contact-point masses (a Gershgorin bound, as for the bonds).
-  std::vector<double> omega2(shapes_.size(), 0.0);
+  // Touching points: Gershgorin bounds over each body's contacts with the contact-point masses,
+  // omega^2 <= max sum k_eff (1/m_a + 1/m_b) and g <= max sum c_n (1/m_a + 1/m_b) for the
+  // normal damping c_n; velocity Verlet with damping is stable for h <= 2 / (g + sqrt(g^2 +
+  // omega^2)) (the damping force is taken at the predicted velocity).
+  std::vector<double> omega2(shapes_.size(), 0.0), gamma(shapes_.size(), 0.0);
   std::vector<Capsule>& capsules = capsule_scratch();
   capsules.resize(s.size());
   fill_capsules(shapes_, s, capsules, 0, 1);
   for (std::size_t index = 0; index < pairs_.size(); ++index) {
     prefetch_capsules(capsules, pairs_, index, pairs_.size());
     const Pair& pair = pairs_[index];
-    Evaluated e;
+    EvaluatedPair e;
     if (may_touch(capsules, pair.a, pair.b) && evaluate(pair, 0.0, s, e)) {
-      const double closing = -e.v_rel.dot(e.g.normal);  // > 0: approaching
-      const double k = normal_contact_stiffness(e.p, e.g.overlap);
-      const double ma = point_mass(s, pair.a, e.g.point, e.g.normal);
-      const double mb = point_mass(s, pair.b, e.g.point, e.g.normal);
-      const double lambda = k * (1.0 / ma + 1.0 / mb);
-      if (pair.a >= 0) omega2[pair.a] += lambda;
-      omega2[pair.b] += lambda;
-      // Unloading needs the same resolution as loading: with the closing speed alone the
-      // rebound half ran at the Gershgorin cap (~t_c/13), which cost up to 0.009 of the achieved
-      // restitution (e = 0.5) and 1.5e-4 of the energy of an elastic sphere chain (1.4e-3 during
-      // the event). |v_n| keeps both halves at contact_fraction t_c and leaves resting contacts
-      // (v_n ~ 0) to the Gershgorin cap (no cost measured on cases/impact_demo.toml).
-      const double normal_speed = std::abs(closing);
-      if (normal_speed > 0.0)
-        limit =
-            std::min(limit, settings_.contact_fraction * hertz_contact_duration(e.p, normal_speed));
+      for (int m = 0; m < e.count; ++m) {
+        const Evaluated& ev = e.point[m];
+        const double inv_mass = 1.0 / point_mass(s, pair.a, ev.g.point, ev.g.normal) +
+                                1.0 / point_mass(s, pair.b, ev.g.point, ev.g.normal);
+        const double lambda = normal_contact_stiffness(ev.p, ev.g.overlap) * inv_mass;
+        const double g = tsuji_damping_coefficient(ev.p, ev.g.overlap) * inv_mass;
+        if (pair.a >= 0) {
+          omega2[pair.a] += lambda;
+          gamma[pair.a] += g;
+        }
+        omega2[pair.b] += lambda;
+        gamma[pair.b] += g;
+        // Unloading needs the same resolution as loading: with the closing speed alone the
+        // rebound half ran at the Gershgorin cap (~t_c/13), which cost up to 0.009 of the
+        // achieved restitution (e = 0.5) and 1.5e-4 of the energy of an elastic sphere chain
+        // (1.4e-3 during the event). |v_n| keeps both halves at contact_fraction t_c and leaves
+        // resting contacts (v_n ~ 0) to the Gershgorin cap (no cost measured on
+        // cases/impact_demo.toml). (The duration does not depend on the share.)
+        const double normal_speed = std::abs(ev.v_rel.dot(ev.g.normal));
+        if (normal_speed > 0.0)
+          limit = std::min(limit,
+                           settings_.contact_fraction * hertz_contact_duration(ev.p, normal_speed));
+      }
       continue;
     }
     // Not touching yet: a pair that may close within the step must not jump deep into contact.
@@ -473,7 +544,7 @@ double ContactModel::step_limit(const State& s) const {
     } else {
       const ContactShape& sa = shapes_[pair.a];
       mat_a = sa.material;
-      mass_a = inertia_[pair.a].motion == Motion::fixed ? inf : inertia_[pair.a].mass;
+      mass_a = mass_[pair.a];
       const Vec3 d = s.x[pair.b] - s.x[pair.a];
       const Vec3 dv = vb - s.v[pair.a];
       if (sa.kind == ContactShape::Kind::plate) {
@@ -490,14 +561,14 @@ double ContactModel::step_limit(const State& s) const {
     }
     if (!(closing > 0.0)) continue;
     const ContactPairProperties p = make_pair_properties(
-        material_pairs_[mat_a][sb.material], r_star,
-        effective_mass(mass_a,
-                       inertia_[pair.b].motion == Motion::fixed ? inf : inertia_[pair.b].mass));
+        material_pairs_[mat_a][sb.material], r_star, effective_mass(mass_a, mass_[pair.b]));
     const double resolved = settings_.contact_fraction * hertz_contact_duration(p, closing);
     limit = std::min(limit, std::max(resolved, 0.5 * std::max(gap, 0.0) / closing));
   }
   const double w2 = omega2.empty() ? 0.0 : *std::max_element(omega2.begin(), omega2.end());
-  if (w2 > 0.0) limit = std::min(limit, settings_.critical_fraction * 2.0 / std::sqrt(w2));
+  const double g = gamma.empty() ? 0.0 : *std::max_element(gamma.begin(), gamma.end());
+  if (w2 > 0.0)
+    limit = std::min(limit, settings_.critical_fraction * 2.0 / (g + std::sqrt(g * g + w2)));
   return limit;
 }
 
@@ -513,7 +584,7 @@ bool ContactModel::needs_rebuild(const State& s) const {
       const double turn =
           2.0 *
           std::acos(std::min(1.0, std::abs(s.q[i].normalized().dot(built_q_[i].normalized()))));
-      const double moved = (s.x[i] - built_x_[i]).norm() + shapes_[i].half_length * turn;
+      const double moved = (s.x[i] - built_x_[i]).norm() + axis_reach(shapes_[i]) * turn;
       mine = std::max(mine, moved);
     }
 #pragma omp critical
@@ -606,7 +677,7 @@ void ContactModel::build_list(const State& s) {
   auto excluded = [&](int a, int b) {
     const ContactShape &sa = shapes_[a], &sb = shapes_[b];
     return sa.kind == Kind::element && sb.kind == Kind::element && sa.fiber == sb.fiber &&
-           std::abs(sa.element - sb.element) <= 1;
+           std::abs(sa.element - sb.element) <= exclusion_[a];
   };
   // Neighbour search in parallel: each thread a contiguous range of particles, its pairs in
   // the serial order; the lists are joined in thread order.
@@ -639,7 +710,7 @@ void ContactModel::build_list(const State& s) {
               const int j = e->body;
               if (j <= i) continue;
               if (si.kind == Kind::element && e->kind == Kind::element && si.fiber == e->fiber &&
-                  std::abs(si.element - e->element) <= 1)
+                  std::abs(si.element - e->element) <= exclusion_[i])
                 continue;  // excluded(i, j)
               const double reach = bound_i + e->bound + skin;
               if ((xi - e->x).squaredNorm() > reach * reach) continue;

@@ -3,8 +3,22 @@
 ///
 /// Shapes: fiber elements (sphero-cylinders along the body z axis), spheres, and plates (a
 /// plane through a body's centre with a fixed world normal: a load cell), plus static walls
-/// (fixed planes and the inside of cylinders). Elements bonded to each other (neighbours in one
-/// fiber) do not touch.
+/// (fixed planes and the inside of cylinders). A pair touches at up to three points, each with
+/// its own history (contact_geometry.hpp says where and why).
+///
+/// Self-contact: elements of one fiber never touch when they overlap, or come within the skin,
+/// in the rest shape (fibers are straight at rest): elements i and j with
+/// |i - j| <= max(1, ceil((2 r + skin) / l)), l the element length. Neighbours are always
+/// excluded; an element shorter than the diameter excludes more (an aspect-ratio-3 fiber of 10
+/// elements would otherwise push itself apart at rest).
+///
+/// Effective mass: the damping of a pair uses the pair's translational reduced mass
+/// m_a m_b / (m_a + m_b) (a wall or fixed body: the other's mass; a plate: its own mass),
+/// constant over the contact and shared among its points by their shares, as in LAMMPS
+/// granular, YADE, Tsuji et al. (1992) and Guo et al. (2013): the dissipation of a contact then
+/// does not depend on where on an element it sits, nor on the bond modulus. The step limit uses
+/// the contact points' own effective masses, 1/m = 1/m_body + (r x n).I^-1.(r x n) (a quarter
+/// of an element's mass at its end): the conservative choice for stability.
 ///
 /// Broad phase: a Verlet list. Candidate pairs are found with a uniform cell grid (cell = the
 /// largest bounding diameter + skin, so the cost grows linearly with the number of bodies) and
@@ -18,6 +32,7 @@
 /// the implicit integrators, and the update is second order. commit_step() makes that trial
 /// spring the new committed one, and drops contacts that have opened.
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <unordered_map>
@@ -38,6 +53,9 @@ struct ContactShape {
   int material = 0;             ///< index into the material list
   int fiber = -1;               ///< element: fiber index
   int element = -1;             ///< element: index along the fiber
+  /// element: the axis midpoint sits at x + R (0, 0, centre_offset), m. Non-zero for a fiber's
+  /// end elements, whose body origin is the centre of mass including the end cap.
+  double centre_offset = 0.0;
 };
 
 struct ContactWall {
@@ -67,15 +85,12 @@ struct ContactStatistics {
 
 class ContactModel final : public ExplicitForceModel {
  public:
-  /// shapes[i] belongs to body i. With the bodies' inertia (and motion constraints) the
-  /// effective mass of a contact is that of the two contact points along the normal,
-  /// 1/m_point = 1/m + (r x n).I^-1.(r x n): a quarter of an element's mass at its end, which
-  /// sets both the Tsuji damping and the critical step.
+  /// shapes[i] belongs to body i; inertia[i] its mass, moments and motion constraint.
   ContactModel(std::vector<ContactShape> shapes, std::vector<BodyInertia> inertia,
                std::vector<ContactWall> walls, const std::vector<ContactMaterial>& materials,
                const ContactSettings& settings, const State& initial);
   /// Same with point masses at the body centres (infinite: fixed); rotation is then ignored in
-  /// the effective mass.
+  /// the step limit.
   ContactModel(std::vector<ContactShape> shapes, const std::vector<double>& masses,
                std::vector<ContactWall> walls, const std::vector<ContactMaterial>& materials,
                const ContactSettings& settings, const State& initial);
@@ -94,20 +109,29 @@ class ContactModel final : public ExplicitForceModel {
   struct Record {
     ContactHistory committed;
     Vec3 v_rel = Vec3::Zero();
+    double spin = 0.0;  ///< mean angular velocity of the two bodies along the normal, rad/s
     double t = 0.0;
   };
   struct Pair {
     int a, b;  ///< body index, or -1 - wall index for a wall (always a)
   };
+  /// One touching point of a pair.
   struct Evaluated {
     ContactGeometry g;
-    ContactPairProperties p;
+    ContactPairProperties p;  ///< the pair's law scaled by the point's share
     Vec3 v_rel;
+    double spin;             ///< see Record
     ContactHistory history;  ///< advanced to the evaluation time
+    int slot;
+  };
+  struct EvaluatedPair {
+    std::array<Evaluated, max_contact_points> point;
+    int count = 0;
   };
 
-  static std::uint64_t key(const Pair& p);
-  bool evaluate(const Pair& pair, double t, const State& s, Evaluated& e) const;
+  static std::uint64_t key(const Pair& p, int slot);
+  /// The touching points of a pair at (t, s); false when there are none.
+  bool evaluate(const Pair& pair, double t, const State& s, EvaluatedPair& e) const;
   void build_list(const State& s);
   bool needs_rebuild(const State& s) const;
   Vec3 point_velocity(const State& s, int body, const Vec3& point) const;
@@ -115,6 +139,8 @@ class ContactModel final : public ExplicitForceModel {
 
   std::vector<ContactShape> shapes_;
   std::vector<BodyInertia> inertia_;
+  std::vector<double> mass_;    ///< translational mass per body, m (fixed: infinite)
+  std::vector<int> exclusion_;  ///< per element body: same-fiber exclusion span (see above)
   std::vector<ContactWall> walls_;
   std::vector<std::vector<MaterialPair>> material_pairs_;
   ContactSettings settings_;

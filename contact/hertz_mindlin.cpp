@@ -144,8 +144,14 @@ ContactForceResult hertz_mindlin_force(const ContactPairProperties& p, const Con
   return r;
 }
 
+Vec3 turn_about_normal(const Vec3& xi, const Vec3& unit_normal, double angle) {
+  if (angle == 0.0) return xi;
+  return std::cos(angle) * xi + std::sin(angle) * unit_normal.cross(xi);
+}
+
 ContactHistory advance_history(const ContactPairProperties& p, const ContactGeometry& g,
-                               const Vec3& v_rel, const ContactHistory& history, double dt) {
+                               const Vec3& v_rel, const ContactHistory& history, double dt,
+                               double twist) {
   const Vec3& n = g.normal;
   const double d = g.overlap;
   const double v_n = v_rel.dot(n);
@@ -153,7 +159,8 @@ ContactHistory advance_history(const ContactPairProperties& p, const ContactGeom
   const double k_t = mindlin_tangential_stiffness(p, d);
   ContactHistory out;
   if (!(k_t > 0.0)) return out;
-  Vec3 xi = rotate_into_plane(history.tangential_displacement, n) + v_t * dt;
+  Vec3 xi =
+      turn_about_normal(rotate_into_plane(history.tangential_displacement, n), n, twist) + v_t * dt;
   const Vec3 trial = -k_t * xi - mindlin_tangential_damping(p, d) * v_t;
   const double cap = p.friction * normal_part(p, d, v_n).total;
   const double trial_len = trial.norm();

@@ -108,6 +108,8 @@ double mindlin_tangential_stiffness(const ContactPairProperties& p, double overl
 double mindlin_tangential_damping(const ContactPairProperties& p, double overlap);
 /// xi with its normal component removed and rescaled to its old length (zero if it was along n).
 Vec3 rotate_into_plane(const Vec3& xi, const Vec3& unit_normal);
+/// xi (in the plane normal to n) turned by `angle` (rad) about the unit normal n.
+Vec3 turn_about_normal(const Vec3& xi, const Vec3& unit_normal, double angle);
 
 // --- the law ----------------------------------------------------------------------------------
 
@@ -116,10 +118,14 @@ ContactForceResult hertz_mindlin_force(const ContactPairProperties& p, const Con
                                        const Vec3& v_rel, const ContactHistory& history);
 
 /// History after an accepted step of length dt (s) ending at geometry g with velocity v_rel:
-/// rotate into the current plane, add v_t dt, apply the Coulomb reset. Call once per accepted
-/// step, with the state the next force evaluation starts from.
+/// rotate into the current plane, turn it about the normal by `twist` (rad: the angle the
+/// contact frame turned about n over the step, i.e. dt times the mean angular velocity of the
+/// two bodies along n, so that the spring turns with a pair that rotates rigidly; Luding 2008),
+/// add v_t dt, apply the Coulomb reset. Call once per accepted step, with the state the next
+/// force evaluation starts from.
 ContactHistory advance_history(const ContactPairProperties& p, const ContactGeometry& g,
-                               const Vec3& v_rel, const ContactHistory& history, double dt);
+                               const Vec3& v_rel, const ContactHistory& history, double dt,
+                               double twist = 0.0);
 
 /// Convenience for a plain explicit step (the LIGGGHTS/LAMMPS order): history_after =
 /// advance_history(history_before), then the force with history_after.

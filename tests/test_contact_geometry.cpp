@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <random>
 
@@ -201,8 +202,11 @@ TEST(ContactGeometry, PlaneElement) {
   const double r = 0.1;
   // Tilted: start 0.06 above the floor, end 0.5 above -> start is the deepest point.
   const SpheroCylinder tilted{Vec3(0, 0, 1.06), Vec3(0.3, 0, 1.5), r};
-  const auto g = plane_element_contact(floor, tilted);
-  ASSERT_TRUE(g);
+  const ContactPoints gs = plane_element_contacts(floor, tilted);
+  ASSERT_EQ(gs.count, 1);  // only the start cap touches: it carries the whole law
+  EXPECT_EQ(gs.point[0].share, 1.0);
+  EXPECT_EQ(gs.point[0].slot, 0);
+  const ContactGeometry* g = &gs.point[0].geometry;
   EXPECT_NEAR(g->overlap, 0.04, 1e-14);
   EXPECT_EQ(g->normal, Vec3::UnitZ());
   EXPECT_EQ(g->point_on_b, tilted.start);
@@ -210,18 +214,31 @@ TEST(ContactGeometry, PlaneElement) {
   EXPECT_LT((g->point - Vec3(0, 0, 0.98)).norm(), 1e-14);
   EXPECT_DOUBLE_EQ(g->curvature_radius, r);
   // Reversed element: the end is now the deepest point, same overlap.
-  const auto rev = plane_element_contact(floor, SpheroCylinder{tilted.end, tilted.start, r});
-  ASSERT_TRUE(rev);
-  EXPECT_NEAR(rev->overlap, g->overlap, 1e-15);
-  EXPECT_EQ(rev->point_on_b, tilted.start);
-  // Lying flat: midpoint.
+  const ContactPoints rev =
+      plane_element_contacts(floor, SpheroCylinder{tilted.end, tilted.start, r});
+  ASSERT_EQ(rev.count, 1);
+  EXPECT_EQ(rev.point[0].slot, 1);
+  EXPECT_NEAR(rev.point[0].geometry.overlap, g->overlap, 1e-15);
+  EXPECT_EQ(rev.point[0].geometry.point_on_b, tilted.start);
+  // Lying flat: both caps, half each.
   const SpheroCylinder flat{Vec3(0, 0, 1.07), Vec3(0.4, 0.2, 1.07), r};
-  const auto f = plane_element_contact(floor, flat);
-  ASSERT_TRUE(f);
-  EXPECT_NEAR(f->overlap, 0.03, 1e-14);
-  EXPECT_LT((f->point_on_b - Vec3(0.2, 0.1, 1.07)).norm(), 1e-15);
+  const ContactPoints f = plane_element_contacts(floor, flat);
+  ASSERT_EQ(f.count, 2);
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_DOUBLE_EQ(f.point[k].share, 0.5);
+    EXPECT_NEAR(f.point[k].geometry.overlap, 0.03, 1e-14);
+  }
+  EXPECT_EQ(f.point[0].geometry.point_on_b, flat.start);
+  EXPECT_EQ(f.point[1].geometry.point_on_b, flat.end);
+  // Both caps in, unequally: shares 1 - w/2 and w/2 with w = d_shallow / d_deep.
+  const ContactPoints u =
+      plane_element_contacts(floor, SpheroCylinder{Vec3(0, 0, 1.06), Vec3(0.4, 0, 1.08), r});
+  ASSERT_EQ(u.count, 2);
+  EXPECT_NEAR(u.point[0].share, 1.0 - 0.25, 1e-14);
+  EXPECT_NEAR(u.point[1].share, 0.25, 1e-14);
   // Clear of the floor.
-  EXPECT_FALSE(plane_element_contact(floor, SpheroCylinder{Vec3(0, 0, 1.1), Vec3(1, 0, 2), r}));
+  EXPECT_EQ(plane_element_contacts(floor, SpheroCylinder{Vec3(0, 0, 1.1), Vec3(1, 0, 2), r}).count,
+            0);
   // An oblique plane: normal (1,1,0)/sqrt2 through the origin, sphere-plane.
   const Plane wall{Vec3::Zero(), Vec3(1, 1, 0).normalized()};
   const auto s = plane_sphere_contact(wall, Sphere{Vec3(0.1, 0.1, 3), 0.2});
@@ -236,24 +253,31 @@ TEST(ContactGeometry, CylinderWallInside) {
   const double r = 0.05;
   // End at radial distance 0.47 along +x: overlap 0.02; the other end near the axis.
   const SpheroCylinder e{Vec3(1.1, 1, 0.3), Vec3(1.47, 1, 0.4), r};
-  const auto g = cylinder_element_contact(wall, e);
-  ASSERT_TRUE(g);
+  const ContactPoints gs = cylinder_element_contacts(wall, e);
+  ASSERT_EQ(gs.count, 1);
+  EXPECT_EQ(gs.point[0].share, 1.0);
+  const ContactGeometry* g = &gs.point[0].geometry;
   EXPECT_NEAR(g->overlap, 0.02, 1e-14);
   EXPECT_LT((g->normal + Vec3::UnitX()).norm(), 1e-15);  // from the wall inwards
   EXPECT_EQ(g->point_on_b, e.end);
   EXPECT_LT((g->point_on_a - Vec3(1.5, 1, 0.4)).norm(), 1e-15);
   EXPECT_LT((g->point - Vec3(1.51, 1, 0.4)).norm(), 1e-14);
   EXPECT_NEAR(g->curvature_radius, r * std::sqrt(0.5 / 0.45), 1e-15);
-  // Parallel to the axis, radial direction (0.6, 0.8): midpoint.
+  // Parallel to the axis, radial direction (0.6, 0.8): both caps, half each.
   const Vec3 out(0.6, 0.8, 0.0);
   const SpheroCylinder par{Vec3(1, 1, 0) + 0.46 * out, Vec3(1, 1, 2) + 0.46 * out, r};
-  const auto p = cylinder_element_contact(wall, par);
-  ASSERT_TRUE(p);
-  EXPECT_NEAR(p->overlap, 0.01, 1e-14);
-  EXPECT_LT((p->normal + out).norm(), 1e-14);
-  EXPECT_NEAR(p->point_on_b.z(), 1.0, 1e-15);
+  const ContactPoints p = cylinder_element_contacts(wall, par);
+  ASSERT_EQ(p.count, 2);
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_NEAR(p.point[k].share, 0.5, 1e-12);
+    EXPECT_NEAR(p.point[k].geometry.overlap, 0.01, 1e-14);
+    EXPECT_LT((p.point[k].geometry.normal + out).norm(), 1e-14);
+  }
+  EXPECT_NEAR(p.point[0].geometry.point_on_b.z(), 0.0, 1e-15);
+  EXPECT_NEAR(p.point[1].geometry.point_on_b.z(), 2.0, 1e-15);
   // Inside and clear of the wall.
-  EXPECT_FALSE(cylinder_element_contact(wall, SpheroCylinder{Vec3(1, 1, 0), Vec3(1.44, 1, 3), r}));
+  EXPECT_EQ(
+      cylinder_element_contacts(wall, SpheroCylinder{Vec3(1, 1, 0), Vec3(1.44, 1, 3), r}).count, 0);
   // Sphere in the cylinder.
   const auto s = cylinder_sphere_contact(wall, Sphere{Vec3(1, 0.6, 7), 0.2});
   ASSERT_TRUE(s);
@@ -327,6 +351,99 @@ TEST(ContactGeometry, AnyPerpendicular) {
     const Vec3 p = any_perpendicular(v);
     EXPECT_NEAR(p.norm(), 1.0, 1e-15);
     EXPECT_NEAR(p.dot(v), 0.0, 1e-15 * v.norm());
+  }
+}
+
+
+/// Force (on B) and torque about `about` of a Hertz-like law share * overlap^1.5 along the
+/// normal, summed over a pair's points: what a continuous contact must keep continuous.
+std::pair<Vec3, Vec3> resultant(const ContactPoints& points, const Vec3& about) {
+  Vec3 f = Vec3::Zero(), m = Vec3::Zero();
+  for (int k = 0; k < points.count; ++k) {
+    const ContactGeometry& g = points.point[k].geometry;
+    const Vec3 fk = points.point[k].share * std::pow(g.overlap, 1.5) * g.normal;
+    f += fk;
+    m += (g.point - about).cross(fk);
+  }
+  return {f, m};
+}
+
+double share_sum(const ContactPoints& points) {
+  double s = 0.0;
+  for (int k = 0; k < points.count; ++k) s += points.point[k].share;
+  return s;
+}
+
+TEST(ContactGeometry, ElementElementSideBySideTouchesAtBothEnds) {
+  const double r = 0.5e-3, l = 2e-3, gap = 2 * r - 1e-6;
+  const SpheroCylinder a{Vec3(0, 0, 0), Vec3(l, 0, 0), r};
+  const SpheroCylinder b{Vec3(0, gap, 0), Vec3(l, gap, 0), r};
+  const ContactPoints p = element_element_contacts(a, b);
+  ASSERT_EQ(p.count, 2);
+  EXPECT_DOUBLE_EQ(share_sum(p), 1.0);
+  EXPECT_EQ(p.point[0].slot, 1);
+  EXPECT_EQ(p.point[1].slot, 2);
+  EXPECT_NEAR(p.point[0].geometry.point.x(), 0.0, 1e-15);
+  EXPECT_NEAR(p.point[1].geometry.point.x(), l, 1e-15);
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_NEAR(p.point[k].share, 0.5, 1e-12);
+    EXPECT_NEAR(p.point[k].geometry.overlap, 1e-6, 1e-15);
+    EXPECT_LT((p.point[k].geometry.normal - Vec3::UnitY()).norm(), 1e-12);
+  }
+  // Staggered by half a length: the interval is the shared half.
+  const ContactPoints h =
+      element_element_contacts(a, SpheroCylinder{Vec3(0.5 * l, gap, 0), Vec3(1.5 * l, gap, 0), r});
+  ASSERT_EQ(h.count, 2);
+  EXPECT_NEAR(h.point[0].geometry.point.x(), 0.5 * l, 1e-15);
+  EXPECT_NEAR(h.point[1].geometry.point.x(), l, 1e-15);
+}
+
+TEST(ContactGeometry, ElementElementCrossingAndPerpendicular) {
+  const double r = 0.1;
+  const SpheroCylinder a{Vec3(-1, 0, 0), Vec3(1, 0, 0), r};
+  // 60 degrees: the interval ends are far out of reach, the closest points carry all.
+  const Vec3 u(0.5, std::sqrt(0.75), 0.0);
+  const SpheroCylinder b60{Vec3(0, 0, 0.19) - u, Vec3(0, 0, 0.19) + u, r};
+  const ContactPoints c = element_element_contacts(a, b60);
+  ASSERT_EQ(c.count, 1);
+  EXPECT_EQ(c.point[0].slot, 0);
+  EXPECT_EQ(c.point[0].share, 1.0);
+  EXPECT_NEAR(c.point[0].geometry.overlap, 0.01, 1e-14);
+  // Perpendicular: the interval shrinks to the closest point; the halves make the whole.
+  const SpheroCylinder b90{Vec3(0.3, -1, 0.19), Vec3(0.3, 1, 0.19), r};
+  const ContactPoints p = element_element_contacts(a, b90);
+  const auto [f, m] = resultant(p, Vec3::Zero());
+  EXPECT_DOUBLE_EQ(share_sum(p), 1.0);
+  EXPECT_LT((f - std::pow(0.01, 1.5) * Vec3::UnitZ()).norm(), 1e-12 * f.norm());
+  EXPECT_LT((m - Vec3(0.3, 0, 0.095).cross(f)).norm(), 1e-9 * m.norm());
+}
+
+// Turning a pair (or an element over a floor) through parallel must not make force or torque
+// jump: before, the single contact point jumped from one end to the other.
+TEST(ContactGeometry, ContactsAreContinuousThroughParallel) {
+  const double r = 0.5e-3, l = 2e-3, overlap = 1e-6;
+  auto pair_at = [&](double angle) {
+    const Vec3 half = 0.5 * l * Vec3(std::cos(angle), std::sin(angle) * 0.6, std::sin(angle) * 0.8);
+    const Vec3 centre(0.3 * l, 2 * r - overlap, 0.0);
+    return element_element_contacts(SpheroCylinder{Vec3(0, 0, 0), Vec3(l, 0, 0), r},
+                                    SpheroCylinder{centre - half, centre + half, r});
+  };
+  auto wall_at = [&](double angle) {
+    const Vec3 half = 0.5 * l * Vec3(std::cos(angle), 0.0, std::sin(angle));
+    const Vec3 centre(0.0, 0.0, r - overlap);
+    return plane_element_contacts(Plane{Vec3::Zero(), Vec3::UnitZ()},
+                                  SpheroCylinder{centre - half, centre + half, r});
+  };
+  for (const auto& contacts : {std::function<ContactPoints(double)>(pair_at),
+                               std::function<ContactPoints(double)>(wall_at)}) {
+    const auto [f0, m0] = resultant(contacts(0.0), Vec3(0.0, 0.0, 0.0));
+    for (double angle : {1e-12, 1e-10, 1e-9, -1e-9}) {
+      const auto [f, m] = resultant(contacts(angle), Vec3(0.0, 0.0, 0.0));
+      // a tilt moves the ends by l angle: relative changes of order l angle / overlap
+      const double expected = 10.0 * l * std::abs(angle) / overlap;
+      EXPECT_LT((f - f0).norm(), expected * f0.norm()) << angle;
+      EXPECT_LT((m - m0).norm(), expected * f0.norm() * l) << angle;
+    }
   }
 }
 

@@ -11,6 +11,7 @@
 
 #include "verification/beam_benchmarks.hpp"
 #include "verification/contact_benchmarks.hpp"
+#include "verification/fiber_contact_benchmarks.hpp"
 #include "verification/report.hpp"
 
 namespace fiberdem {
@@ -31,9 +32,14 @@ int verify_command(const VerifyOptions& options) {
       "Beam benchmarks: " + beam_suite_description() +
       "\n\nContact benchmarks: Hertz-Mindlin impacts of spheres and sphero-cylinder elements "
       "against Hertz theory, restitution, impulse theory for oblique impacts, energy "
-      "conservation of an elastic chain, and agreement of the four methods.");
+      "conservation of an elastic chain, and agreement of the four methods."
+      "\n\nFiber contact benchmarks: contacts on multi-element fibers, whose dissipation and "
+      "forces must not change with the bond modulus, the element count or a tiny tilt: a flat "
+      "drop over nine decades of E_b, a stiff fiber resting on a plane, elements meeting side "
+      "by side, and a fiber of short elements at rest.");
   std::vector<Benchmark> benchmarks = beam_benchmarks();
   for (Benchmark& b : contact_benchmarks()) benchmarks.push_back(std::move(b));
+  for (Benchmark& b : fiber_contact_benchmarks()) benchmarks.push_back(std::move(b));
   const unsigned threads = std::clamp(std::thread::hardware_concurrency(), 1u, 16u);
   Runner runner(report, std::cerr, threads);
   int selected = 0;
