@@ -54,10 +54,18 @@ void add_contact_bodies(const CaseSpec& spec, BuiltModel& built) {
   std::vector<ContactShape> shapes;
   for (std::size_t f = 0; f < sys.fibers().size(); ++f) {
     const FiberRecord& rec = sys.fibers()[f];
-    for (int e = 0; e < rec.elements; ++e)
-      shapes.push_back({ContactShape::Kind::element, rec.radius, 0.5 * rec.element_length,
-                        Vec3::UnitZ(), material_index(spec.fibers[f].material), static_cast<int>(f),
-                        e});
+    for (int e = 0; e < rec.elements; ++e) {
+      ContactShape shape{ContactShape::Kind::element,
+                         rec.radius,
+                         0.5 * rec.element_length,
+                         Vec3::UnitZ(),
+                         material_index(spec.fibers[f].material),
+                         static_cast<int>(f),
+                         e};
+      // End elements: the body origin is the centre of mass, off the axis midpoint.
+      shape.centre_offset = rec.axis_midpoint(e).z();
+      shapes.push_back(shape);
+    }
   }
   for (const SphereSpec& sp : spec.spheres) {
     const double pi = std::numbers::pi;

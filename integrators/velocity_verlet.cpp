@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 namespace fiberdem {
 
@@ -11,6 +12,12 @@ VelocityVerletIntegrator::VelocityVerletIntegrator(MechanicalSystem& system, con
                                                    double t0, const IntegratorSettings& settings)
     : system_(system), state_(initial), trial_(initial), t_(t0) {
   const double critical = system.critical_steps().min();
+  if (settings.dt && *settings.dt > critical)
+    throw std::invalid_argument(fmt::format(
+        "explicit integrator: integrator.dt = {:.9g} s is above the stable step {:.9g} s of the "
+        "bonds (velocity Verlet with their damping); set integrator.dt <= {:.9g} s, or leave it "
+        "unset for integrator.safety x the stable step",
+        *settings.dt, critical, critical));
   dt_ = settings.dt ? *settings.dt : settings.safety * critical;
   // Without bonds, the contacts' own step limit (explicit_step_limit) sets every step.
   if (!std::isfinite(dt_) && system.has_explicit_forces())

@@ -8,9 +8,12 @@
 /// v_half + h/2 a_old, which keeps the scheme second order for damped systems (using v_half
 /// alone would make it first order).
 ///
-/// Step: user `dt`, or safety * the smallest critical step of the bond modes; when contacts are
-/// present each step is also capped by the system's explicit_step_limit(). Output times are hit
-/// exactly by splitting the remaining interval into equal steps.
+/// Step: user `dt`, or safety * the smallest critical step of the bond modes
+/// (MechanicalSystem::critical_steps().min(), which accounts for damping evaluated at the
+/// predicted velocity); a user `dt` above that stable step is rejected with
+/// std::invalid_argument before anything runs. When contacts are present each step is also
+/// capped by the system's explicit_step_limit(). Output times are hit exactly by splitting the
+/// remaining interval into equal steps.
 
 #include "integrators/integrator.hpp"
 

@@ -6,7 +6,7 @@
 namespace fiberdem {
 
 double CriticalSteps::min() const {
-  return std::min({bond_axial, bond_shear, bond_bending, bond_twist, contact});
+  return std::min({bond_axial, bond_shear, bond_bending, bond_twist, bond, contact});
 }
 
 int DemSystem::add_body(const BodyInertia& inertia, const Vec3& x, const Quat& q) {
@@ -108,58 +108,126 @@ PotentialEnergies DemSystem::potential_energies(double /*t*/, const State& s) co
   return e;
 }
 
-// Per mode, a Gershgorin-type bound on the highest frequency: omega^2 <= max over bodies of
-// sum over its bonds of k (s_i + s_j), with the mode's compliance per body s (1/m for stretch,
-// 1/m + |r|^2 / I_t for shear, whose joint offset r couples it to rotation, 1/I_t for bending,
-// 1/I_axial for twist; 0 for a fixed end). Viscous damping ratio zeta shortens the Verlet limit
-// to 2/omega (sqrt(1 + zeta^2) - zeta).
-CriticalSteps DemSystem::critical_steps() const {
-  const std::size_t n = body_count();
-  struct Mode {
-    std::vector<double> sum;
-    double zeta = 0.0;
-  };
-  Mode modes[4];
-  for (Mode& m : modes) m.sum.assign(n, 0.0);
-  auto transverse = [&](int b) {
-    return std::min(inertia_[b].moments.x(), inertia_[b].moments.y());
-  };
-  for (const BondLink& link : bonds_) {
-    const BondStiffness& k = link.law.stiffness();
-    const BondDampingCoefficients& c = link.law.damping();
+namespace {
+
+using Vec6 = Eigen::Matrix<double, 6, 1>;
+using Mat6 = Eigen::Matrix<double, 6, 6>;
+using Mat36 = Eigen::Matrix<double, 3, 6>;
+
+/// Diagonals, in the bond frame (z along the bond axis), of the bond's translational and
+/// rotational coefficient matrices: (k_s, k_s, k_n) and (k_bend, k_bend, k_twist) for the
+/// stiffness, the same with c for the damping, or a part of them for one mode.
+struct BondDiagonals {
+  Vec3 translation = Vec3::Zero();
+  Vec3 rotation = Vec3::Zero();
+};
+
+/// Gershgorin bound on lambda_max(M^-1 X) for the linearised bond operator X (stiffness or
+/// damping) at the rest configuration, in body-frame coordinates (x, phi) per body with
+/// M = diag(m, m, m, I_1, I_2, I_3). Per bond, with lever p = C^T r and bond frame C of each end,
+/// the joint gap is d = sum_e s_e C_e^T (dx_e - p_e x phi_e) and the relative rotation
+/// theta = sum_e s_e C_e^T phi_e (s_a = -1, s_b = +1), so X = sum over bonds of
+/// D^T diag(translation) D + T^T diag(rotation) T. The bound is the largest absolute row sum of
+/// the symmetric M^-1/2 X M^-1/2 (similar to M^-1 X), with its exact diagonal blocks per body
+/// and the off-diagonal blocks per bond. Fixed ends and fixed bodies drop out (a principal
+/// submatrix, whose eigenvalues the bound still covers); other motion constraints are ignored
+/// (projecting can only lower lambda_max).
+template <class Diagonals>
+double gershgorin_bound(const std::vector<BondLink>& bonds, const std::vector<BodyInertia>& inertia,
+                        Diagonals&& diagonals) {
+  const std::size_t n = inertia.size();
+  std::vector<Mat6> block(n, Mat6::Zero());
+  std::vector<Vec6> off(n, Vec6::Zero());
+  std::vector<char> touched(n, 0);
+  for (const BondLink& link : bonds) {
+    const BondDiagonals dg = diagonals(link);
+    if (dg.translation.isZero(0.0) && dg.rotation.isZero(0.0)) continue;
     const int ends[2] = {link.body_a, link.body_b};
-    const Vec3 anchors[2] = {link.law.end_a().anchor, link.law.end_b().anchor};
-    double s[4][2] = {};
+    const BondEndGeometry* geometry[2] = {&link.law.end_a(), &link.law.end_b()};
+    Mat36 d[2], t[2];
+    bool free[2] = {false, false};
     for (int e = 0; e < 2; ++e) {
       const int b = ends[e];
-      if (b == BondLink::fixed) continue;
-      s[0][e] = 1.0 / inertia_[b].mass;
-      s[1][e] = 1.0 / inertia_[b].mass + anchors[e].squaredNorm() / transverse(b);
-      s[2][e] = 1.0 / transverse(b);
-      s[3][e] = 1.0 / inertia_[b].moments.z();
+      if (b == BondLink::fixed || inertia[b].motion == Motion::fixed) continue;
+      free[e] = true;
+      const Mat3 ct = geometry[e]->frame.toRotationMatrix().transpose();
+      const Vec3 p = ct * geometry[e]->anchor;
+      const double sign = e == 0 ? -1.0 : 1.0;
+      d[e] << sign * ct, -sign * skew(p) * ct;
+      t[e] << Mat3::Zero(), sign * ct;
+      Vec6 scale;
+      scale << Vec3::Constant(1.0 / std::sqrt(inertia[b].mass)),
+          inertia[b].moments.cwiseSqrt().cwiseInverse();
+      d[e] = d[e] * scale.asDiagonal();
+      t[e] = t[e] * scale.asDiagonal();
     }
-    const double kk[4] = {k.normal, k.shear, k.bending, k.twist};
-    const double cc[4] = {c.normal, c.shear, c.bending, c.twist};
-    for (int m = 0; m < 4; ++m) {
-      const double lambda = kk[m] * (s[m][0] + s[m][1]);
-      for (int e = 0; e < 2; ++e)
-        if (ends[e] != BondLink::fixed) modes[m].sum[ends[e]] += lambda;
-      // zeta = c / (2 sqrt(k m_eff)), 1/m_eff = s_a + s_b (translation) or the rotary analogue
-      if (kk[m] > 0.0)
-        modes[m].zeta =
-            std::max(modes[m].zeta, 0.5 * cc[m] * std::sqrt((s[m][0] + s[m][1]) / kk[m]));
+    auto product = [&](int e, int f) -> Mat6 {
+      return d[e].transpose() * dg.translation.asDiagonal() * d[f] +
+             t[e].transpose() * dg.rotation.asDiagonal() * t[f];
+    };
+    for (int e = 0; e < 2; ++e)
+      if (free[e]) {
+        block[ends[e]] += product(e, e);
+        touched[ends[e]] = 1;
+      }
+    if (free[0] && free[1]) {
+      const Mat6 ab = product(0, 1).cwiseAbs();
+      off[ends[0]] += ab.rowwise().sum();
+      off[ends[1]] += ab.colwise().sum().transpose();
     }
   }
-  auto step = [](const Mode& m) {
-    const double w2 = m.sum.empty() ? 0.0 : *std::max_element(m.sum.begin(), m.sum.end());
-    if (w2 <= 0.0) return CriticalSteps::none;
-    return 2.0 / std::sqrt(w2) * (std::sqrt(1.0 + m.zeta * m.zeta) - m.zeta);
+  double bound = 0.0;
+  for (std::size_t i = 0; i < n; ++i)
+    if (touched[i])
+      bound = std::max(bound, (block[i].cwiseAbs().rowwise().sum() + off[i]).maxCoeff());
+  return bound;
+}
+
+/// Largest stable step of velocity Verlet with damping forces evaluated at the predicted
+/// velocity v_n + h a_n, for x'' = -w^2 x - g x': h = 2 / (g + sqrt(g^2 + w^2)), i.e.
+/// 2 (sqrt(1 + 4 zeta^2) - 2 zeta) / w with g = 2 zeta w. It decreases in both w and g.
+double damped_verlet_step(double w2, double g) {
+  if (!(w2 > 0.0)) return CriticalSteps::none;
+  return 2.0 / (g + std::sqrt(g * g + w2));
+}
+
+}  // namespace
+
+// Steps of velocity Verlet as implemented (damping at the predicted velocity), from bounds
+// w^2 >= lambda_max(M^-1 K) and g >= lambda_max(M^-1 C) + c_global of the linearised bond
+// system at rest. For the bonds add_fiber builds, C = tau K per fiber (Kelvin-Voigt), and the
+// background damping is c_global M, so K and C share their modes: mode j has g_j = tau w_j^2 +
+// c_global, and since the step limit decreases in w and g, h(w, g) from the bounds is stable for
+// every mode. (For bonds built with other damping the modes need not decouple; the bound is then
+// the natural estimate, not a proof.) Geometric stiffness of loaded, deformed bonds is not
+// included.
+CriticalSteps DemSystem::critical_steps() const {
+  auto stiffness = [](Vec3 translation, Vec3 rotation) {
+    return [=](const BondLink& link) {
+      const BondStiffness& k = link.law.stiffness();
+      return BondDiagonals{translation.cwiseProduct(Vec3(k.shear, k.shear, k.normal)),
+                           rotation.cwiseProduct(Vec3(k.bending, k.bending, k.twist))};
+    };
   };
+  auto damping = [](Vec3 translation, Vec3 rotation) {
+    return [=](const BondLink& link) {
+      const BondDampingCoefficients& c = link.law.damping();
+      return BondDiagonals{translation.cwiseProduct(Vec3(c.shear, c.shear, c.normal)),
+                           rotation.cwiseProduct(Vec3(c.bending, c.bending, c.twist))};
+    };
+  };
+  auto step = [&](Vec3 translation, Vec3 rotation) {
+    const double w2 = gershgorin_bound(bonds_, inertia_, stiffness(translation, rotation));
+    const double g = gershgorin_bound(bonds_, inertia_, damping(translation, rotation));
+    return damped_verlet_step(w2, g + global_damping_);
+  };
+  const Vec3 zero = Vec3::Zero(), all = Vec3::Ones();
   CriticalSteps cs;
-  cs.bond_axial = step(modes[0]);
-  cs.bond_shear = step(modes[1]);
-  cs.bond_bending = step(modes[2]);
-  cs.bond_twist = step(modes[3]);
+  cs.bond_axial = step(Vec3(0, 0, 1), zero);
+  cs.bond_shear = step(Vec3(1, 1, 0), zero);
+  cs.bond_bending = step(zero, Vec3(1, 1, 0));
+  cs.bond_twist = step(zero, Vec3(0, 0, 1));
+  cs.bond = step(all, all);
   return cs;
 }
 
@@ -170,8 +238,12 @@ double DemSystem::length_scale() const {
 }
 
 double DemSystem::rate_scale() const {
-  const double dt = critical_steps().min();
-  return std::isfinite(dt) ? 2.0 / dt : 1.0;
+  // The highest bond frequency (undamped), from the same bound as the coupled critical step.
+  const double w2 = gershgorin_bound(bonds_, inertia_, [](const BondLink& link) {
+    const BondStiffness& k = link.law.stiffness();
+    return BondDiagonals{Vec3(k.shear, k.shear, k.normal), Vec3(k.bending, k.bending, k.twist)};
+  });
+  return w2 > 0.0 ? std::sqrt(w2) : 1.0;
 }
 
 }  // namespace fiberdem

@@ -34,16 +34,30 @@ struct DeadLoad {
   double factor(double t) const { return ramp > 0.0 && t < ramp ? t / ramp : 1.0; }
 };
 
-/// Bookkeeping of one fiber: a contiguous range of bodies.
+/// Bookkeeping of one fiber: a contiguous range of bodies. The body origin of an element is its
+/// centre of mass: the axis midpoint for interior elements, shifted by `end_offset` toward the
+/// cap for the two end elements (see fiber_builder.hpp). Anchors are in the body frame.
 struct FiberRecord {
   int first_body = 0;
   int elements = 0;
   double radius = 0.0;          ///< m
   double element_length = 0.0;  ///< m, cylinder length of one element
+  /// m: an end element's centre of mass lies this far from its axis midpoint toward its cap
+  /// (0 for a single-element fiber, whose two caps balance).
+  double end_offset = 0.0;
   int tip_body() const { return first_body + elements - 1; }
   int start_body() const { return first_body; }
-  Vec3 tip_anchor() const { return Vec3(0.0, 0.0, 0.5 * element_length); }
-  Vec3 start_anchor() const { return Vec3(0.0, 0.0, -0.5 * element_length); }
+  /// Axis midpoint of element e (0 ... elements - 1) in its body frame.
+  Vec3 axis_midpoint(int e) const {
+    if (elements < 2) return Vec3::Zero();
+    return Vec3(0.0, 0.0, e == 0 ? end_offset : e == elements - 1 ? -end_offset : 0.0);
+  }
+  /// Axis end points of element e (toward the fiber's start and toward its end), body frame.
+  Vec3 element_start(int e) const { return axis_midpoint(e) - Vec3(0, 0, 0.5 * element_length); }
+  Vec3 element_end(int e) const { return axis_midpoint(e) + Vec3(0, 0, 0.5 * element_length); }
+  /// The fiber's axis end points (centres of its end caps) in the frames of its end bodies.
+  Vec3 tip_anchor() const { return element_end(elements - 1); }
+  Vec3 start_anchor() const { return element_start(0); }
 };
 
 /// Interface for forces advanced explicitly (contacts). Implemented in contact/.
@@ -97,8 +111,14 @@ class DemSystem final : public MechanicalSystem {
   double explicit_step_limit(const State& s) const override;
   std::vector<std::pair<std::size_t, std::size_t>> implicit_coupling() const override;
   PotentialEnergies potential_energies(double t, const State& s) const override;
+  /// Velocity Verlet with damping at the predicted velocity is stable for
+  /// h <= 2 / (g + sqrt(g^2 + w^2)); w^2 and g are Gershgorin bounds on lambda_max(M^-1 K) and
+  /// lambda_max(M^-1 C) (+ background damping) of the linearised bonds at rest: `bond` for all
+  /// modes coupled, the per-mode fields for each part of K and C alone. Provably stable when
+  /// C = tau K (the Kelvin-Voigt bonds of add_fiber), whose modes are those of K.
   CriticalSteps critical_steps() const override;
   double length_scale() const override;
+  /// The highest bond frequency (undamped Gershgorin bound, rad/s), 1 without bonds.
   double rate_scale() const override;
 
  private:

@@ -35,13 +35,18 @@ struct PotentialEnergies {
   double contact = 0.0;  ///< elastic energy stored in contacts
 };
 
-/// Critical explicit (velocity Verlet) step per mode, s; infinity when a mode is absent.
+/// Critical explicit (velocity Verlet) steps, s, including the shortening by damping;
+/// infinity when a mode is absent. The per-mode bond steps are diagnostics (which mode limits);
+/// `bond` is the limit of all bond modes together (shear couples to rotation and so to
+/// bending), the one that bounds the whole linearised bond system. min() is the smallest of all
+/// and is a stable step.
 struct CriticalSteps {
   static constexpr double none = std::numeric_limits<double>::infinity();
   double bond_axial = none;
-  double bond_shear = none;
+  double bond_shear = none;  ///< shear with the rotation it drives
   double bond_bending = none;
   double bond_twist = none;
+  double bond = none;  ///< all bond modes coupled, and background damping
   double contact = none;
   double min() const;
 };

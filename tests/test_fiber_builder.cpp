@@ -10,6 +10,7 @@
 #include <numbers>
 #include <random>
 
+#include "integrators/velocity_verlet.hpp"
 #include "model/dem_system.hpp"
 #include "test_support.hpp"
 
@@ -84,9 +85,16 @@ TEST(FiberBuilder, ElementsMassBondsAndGeometry) {
           m.density * kPi * r * r * length + 4.0 / 3.0 * kPi * r * r * r * m.density;
       EXPECT_NEAR(mass, expected, 1e-13 * expected);
 
+      // Body origins: axis midpoints, except the end elements' centres of mass, shifted toward
+      // the cap by e = m_cap (l/2 + 3r/8) / (m_cyl + m_cap) (none for a single element).
+      const double m_cyl = m.density * kPi * r * r * l,
+                   m_cap = m.density * 2.0 / 3.0 * kPi * r * r * r;
+      const double e = n > 1 ? m_cap * (0.5 * l + 3.0 / 8.0 * r) / (m_cyl + m_cap) : 0.0;
+      EXPECT_NEAR(sys.fibers()[0].end_offset, e, 1e-15);
       const State& s = sys.initial_state();
       for (int i = 0; i < n; ++i) {
-        const Vec3 centre = g.start + (i + 0.5) * l * t;
+        const double shift = n == 1 ? 0.0 : i == 0 ? -e : i == n - 1 ? e : 0.0;
+        const Vec3 centre = g.start + ((i + 0.5) * l + shift) * t;
         EXPECT_LT((s.x[i] - centre).norm(), 1e-15);
         EXPECT_LT((s.x[i] - g.start).cross(t).norm(), 1e-15);  // on the axis
         EXPECT_LT((s.q[i] * Vec3::UnitZ() - t).norm(), 1e-15);
@@ -218,8 +226,9 @@ TEST(FiberBuilder, CriticalStepsScaleAsInverseSquareRootOfModulus) {
       EXPECT_NEAR(a / b, 1e3, 1e-9 * 1e3) << "beta " << beta;
     }
     EXPECT_EQ(soft.contact, CriticalSteps::none);
+    EXPECT_GT(soft.bond, 0.0);
     EXPECT_DOUBLE_EQ(soft.min(), std::min({soft.bond_axial, soft.bond_shear, soft.bond_bending,
-                                           soft.bond_twist}));
+                                           soft.bond_twist, soft.bond}));
     if (beta > 0.0) {
       // Damping shortens the limit by sqrt(1 + zeta^2) - zeta.
       DemSystem undamped;
@@ -230,6 +239,70 @@ TEST(FiberBuilder, CriticalStepsScaleAsInverseSquareRootOfModulus) {
   DemSystem single;  // one element, no bond: no stiff mode
   add_fiber(single, geometry(1, FiberClamp::none), material());
   EXPECT_EQ(single.critical_steps().min(), CriticalSteps::none);
+}
+
+// The fiber as a whole is a rigid sphero-cylinder rod (a cylinder of length L and two half
+// spheres): total mass, centre of mass and inertia tensor about it, summed over the elements
+// with the parallel axis theorem, match the analytic values.
+TEST(FiberBuilder, MassCentreAndInertiaOfASpheroCylinderRod) {
+  for (const int n : {1, 2, 3, 12}) {
+    SCOPED_TRACE(testing::Message() << "n = " << n);
+    DemSystem sys;
+    const FiberGeometry g = geometry(n, FiberClamp::none);
+    const FiberMaterial m = material();
+    add_fiber(sys, g, m);
+    const double length = (g.end - g.start).norm(), r = g.radius, rho = m.density;
+    const Vec3 t = (g.end - g.start) / length;
+    const double m_cyl = rho * kPi * r * r * length, m_cap = rho * 2.0 / 3.0 * kPi * r * r * r;
+    const double mass = m_cyl + 2.0 * m_cap;
+    const double arm = 0.5 * length + 3.0 / 8.0 * r;  // cap centroid from the rod's centre
+    const double transverse = m_cyl * (3.0 * r * r + length * length) / 12.0 +
+                              2.0 * m_cap * (83.0 / 320.0 * r * r + arm * arm);
+    const double axial = 0.5 * m_cyl * r * r + 2.0 * 0.4 * m_cap * r * r;
+    const Mat3 expected = transverse * Mat3::Identity() + (axial - transverse) * t * t.transpose();
+
+    const State& s = sys.initial_state();
+    double total = 0.0;
+    Vec3 moment = Vec3::Zero();
+    for (std::size_t i = 0; i < sys.body_count(); ++i) {
+      total += sys.inertia()[i].mass;
+      moment += sys.inertia()[i].mass * s.x[i];
+    }
+    const Vec3 centre = moment / total;
+    EXPECT_NEAR(total, mass, 1e-13 * mass);
+    EXPECT_LT((centre - 0.5 * (g.start + g.end)).norm(), 1e-14 * length);
+    Mat3 inertia = Mat3::Zero();
+    for (std::size_t i = 0; i < sys.body_count(); ++i) {
+      const Vec3 d = s.x[i] - centre;
+      inertia += world_inertia(s.q[i], sys.inertia()[i].moments) +
+                 sys.inertia()[i].mass * (d.squaredNorm() * Mat3::Identity() - d * d.transpose());
+    }
+    EXPECT_LT((inertia - expected).norm(), 1e-12 * expected.norm()) << inertia << "\n" << expected;
+  }
+}
+
+// Gravity on a free fiber at any tilt: every element falls with g, nothing turns, the bonds stay
+// unloaded (the body origins are the centres of mass, so gravity exerts no torque about them).
+TEST(FiberBuilder, GravityOnAFreeFiberCausesNoRotation) {
+  DemSystem sys;
+  const FiberGeometry g = geometry(5, FiberClamp::none);
+  add_fiber(sys, g, material(1e7, 0.1));
+  const Vec3 gravity(0.0, 0.0, -9.81);
+  sys.set_gravity(gravity);
+  IntegratorSettings settings;
+  settings.method = "explicit";
+  VelocityVerletIntegrator verlet(sys, sys.initial_state(), 0.0, settings);
+  const double t_end = 2000.0 * verlet.step_size();
+  verlet.advance_to(t_end);
+  const State& s = verlet.state();
+  const State& s0 = sys.initial_state();
+  const double length = (g.end - g.start).norm();
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    EXPECT_LT(s.w[i].norm() * length, 1e-12 * gravity.norm() * t_end) << i;
+    EXPECT_LT(test::angle_between(s.q[i], s0.q[i]), 1e-12) << i;
+    EXPECT_LT((s.v[i] - gravity * t_end).norm(), 1e-12 * gravity.norm() * t_end) << i;
+  }
+  EXPECT_LT(sys.potential_energies(t_end, s).bond, 1e-20 * kinetic_energy(s, sys.inertia()));
 }
 
 // The critical step is a stability bound: it must not exceed 2 / omega_max of the linearised

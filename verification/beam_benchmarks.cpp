@@ -212,6 +212,7 @@ struct StaticLoad {
 
 struct StaticRun {
   SimulationResult result;
+  FiberRecord fiber;  ///< the fiber's layout (joints: element_end() in each body frame)
   Vec3 tip = Vec3::Zero();
   double speed = kNaN;  // tip speed / (L omega_1) at the end
   double drift = kNaN;  // max |tip(t) - tip(t_end)| / L over the last T_1
@@ -241,6 +242,7 @@ StaticRun run_static(const Beam& beam, int n, const std::string& method, const S
   out.result = simulate(spec, model);
   const State& s = out.result.final_state;
   const FiberRecord& f = model.system->fibers().front();
+  out.fiber = f;
   const auto b = static_cast<std::size_t>(f.tip_body());
   out.tip = model.system->fiber_tip(s, 0);
   const Vec3 arm = s.q[b] * f.tip_anchor();
@@ -576,10 +578,9 @@ void end_moment_circle(const Grid& grid, Runner& runner) {
     // Error of the whole shape: every joint (element end) against the arc point at its arc
     // length. (The tip alone is exact at m = 2 pi: the chain's midpoint-rule sum closes.)
     const State& fs = run.result.final_state;
-    const double le = kLength / j.n;
     errors[i] = 0.0;
     for (int e = 0; e < j.n; ++e) {
-      const Vec3 joint = fs.x[e] + fs.q[e].normalized() * Vec3(0.0, 0.0, 0.5 * le);
+      const Vec3 joint = fs.x[e] + fs.q[e].normalized() * run.fiber.element_end(e);
       const ref::PlanarTip arc = ref::circular_arc_tip(m * (e + 1) / j.n);
       const double s_frac = double(e + 1) / j.n;  // arc_tip is nondimensional by its own length
       errors[i] = std::max(errors[i], std::hypot(joint.x() / kLength - s_frac * arc.x,
