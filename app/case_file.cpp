@@ -418,6 +418,7 @@ RunSpec read_run(const TableReader& r) {
   run.seed = r.opt_integer("seed", kNonNegative).value_or(run.seed);
   run.gravity = r.opt_vector("gravity").value_or(run.gravity);
   run.global_damping = r.opt_number("global_damping", kNonNegative).value_or(run.global_damping);
+  run.energy_tolerance = r.opt_number("energy_tolerance", kPositive).value_or(run.energy_tolerance);
   return run;
 }
 
@@ -598,8 +599,8 @@ CaseSpec read_case(const Context& ctx, const toml::table& document) {
                           "cylinders", "loads", "packing", "output"});
   CaseSpec spec;
   spec.source = ctx.source();
-  spec.run = read_run(
-      root.table("run", {"duration", "output_interval", "seed", "gravity", "global_damping"}));
+  spec.run = read_run(root.table("run", {"duration", "output_interval", "seed", "gravity",
+                                         "global_damping", "energy_tolerance"}));
   spec.integrator = read_integrator(
       root.table("integrator", {"method", "linear_solver", "rtol", "atol", "dt", "safety",
                                 "max_step", "order", "contact_fraction"}));

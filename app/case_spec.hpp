@@ -18,6 +18,9 @@ struct RunSpec {
   long long seed = 0;
   Vector3 gravity{0.0, 0.0, 0.0};  ///< m/s^2
   double global_damping = 0.0;     ///< 1/s, mass-proportional background damping (>= 0)
+  /// The run stops as failed when energy.balance > energy_tolerance * energy scale
+  /// (app/simulation.hpp), > 0.
+  double energy_tolerance = 0.5;
 };
 
 /// Absolute tolerances; unset ones are derived from the system's length and rate scales.

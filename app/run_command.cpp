@@ -46,8 +46,9 @@ int run_command(const RunCommandOptions& options) {
     const auto failed = out.abandon();
     std::cerr << "fiberdem: error: " << result.error << "\n"
               << "fiberdem: results up to t = " << result.final_time
-              << " s and a checkpoint of the last good state are in " << failed.string() << "/; "
-              << out.final_path().string() << "/ was left unchanged\n";
+              << " s and a checkpoint of the last good state (t = " << result.checkpoint_time
+              << " s) are in " << failed.string() << "/; " << out.final_path().string()
+              << "/ was left unchanged\n";
     return 2;
   }
   write_checkpoint_json(out.staging() / "checkpoint.json", result);

@@ -32,7 +32,8 @@ json case_json(const CaseSpec& c) {
               {"output_interval", c.run.output_interval},
               {"seed", c.run.seed},
               {"gravity", vec(c.run.gravity)},
-              {"global_damping", c.run.global_damping}};
+              {"global_damping", c.run.global_damping},
+              {"energy_tolerance", c.run.energy_tolerance}};
   json integ = {{"method", c.integrator.method},
                 {"linear_solver", c.integrator.linear_solver},
                 {"rtol", c.integrator.rtol},
@@ -81,6 +82,7 @@ json stats_json(const SolverStats& s) {
           {"linear_setups", s.linear_setups},
           {"linear_iterations", s.linear_iterations},
           {"stability_limited_steps", s.stability_limited_steps},
+          {"quaternion_renormalisations", s.quaternion_renormalisations},
           {"last_step", s.last_step},
           {"min_step", s.min_step},
           {"max_step", s.max_step},
@@ -129,12 +131,16 @@ void write_summary_json(const std::filesystem::path& file, const CaseSpec& spec,
                          {"bond_shear", finite_or_null(c.bond_shear)},
                          {"bond_bending", finite_or_null(c.bond_bending)},
                          {"bond_twist", finite_or_null(c.bond_twist)},
+                         {"bond", finite_or_null(c.bond)},
                          {"contact", finite_or_null(c.contact)},
                          {"min", finite_or_null(c.min())}};
   j["solver_statistics"] = stats_json(r.stats);
   j["wall_time_s"] = r.wall_time;
   j["final_time_s"] = r.final_time;
   j["max_quaternion_norm_drift"] = r.max_quaternion_drift;
+  j["energy_scale_J"] = r.energy_scale;
+  j["max_energy_balance_over_scale"] = finite_or_null(r.max_energy_imbalance);
+  if (r.failed) j["checkpoint_time_s"] = r.checkpoint_time;
   if (!r.rows.empty()) {
     json final;
     for (std::size_t i = 0; i < r.columns.size(); ++i) final[r.columns[i]] = r.rows.back()[i];
@@ -145,13 +151,13 @@ void write_summary_json(const std::filesystem::path& file, const CaseSpec& spec,
 
 void write_checkpoint_json(const std::filesystem::path& file, const SimulationResult& r) {
   json bodies = json::array();
-  const State& s = r.final_state;
+  const State& s = r.checkpoint_state;
   for (std::size_t i = 0; i < s.size(); ++i)
     bodies.push_back({{"x", vec(s.x[i])},
                       {"q", json::array({s.q[i].w(), s.q[i].x(), s.q[i].y(), s.q[i].z()})},
                       {"v", vec(s.v[i])},
                       {"w", vec(s.w[i])}});
-  write_json(file, {{"time", r.final_time}, {"bodies", bodies}});
+  write_json(file, {{"time", r.checkpoint_time}, {"bodies", bodies}});
 }
 
 VtkWriter::VtkWriter(std::filesystem::path dir, const DemSystem& system)
@@ -172,7 +178,7 @@ void VtkWriter::write_frame(const State& s, double t, int frame) {
     out.print("{} {} {}\n", p0.x(), p0.y(), p0.z());
     for (int e = 0; e < f.elements; ++e) {
       const auto b = static_cast<std::size_t>(f.first_body + e);
-      const Vec3 p = s.x[b] + s.q[b].normalized() * f.tip_anchor();
+      const Vec3 p = s.x[b] + s.q[b].normalized() * f.element_end(e);
       out.print("{} {} {}\n", p.x(), p.y(), p.z());
     }
   }

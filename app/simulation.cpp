@@ -1,10 +1,12 @@
 #include "simulation.hpp"
 
 #include <fmt/format.h>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <ostream>
 #include <stdexcept>
+#include <utility>
 
 namespace fiberdem {
 
@@ -71,7 +73,82 @@ double quaternion_drift(const State& s) {
   return d;
 }
 
+/// Floor of the energy scale (simulation.hpp), J: the kinetic energy of the vibrations that
+/// error control leaves unresolved, over the motions each body has (a plate only translates
+/// along its axis, a fixed body not at all). A fiber element's stiffest bond mode (rate omega)
+/// with the position error that the error test accepts, rtol |x| + atol_x, moves at
+/// omega rtol |x| + atol_v per component (likewise omega rtol + atol_w for rotation,
+/// |q_k| <= 1); spheres and plates have no bond mode and count with atol_v, atol_w only. rtol
+/// counts for the error-controlled methods only.
+double tolerance_energy(const State& s, const DemSystem& sys, const Tolerances& tol, double rtol) {
+  const std::vector<BodyInertia>& inertia = sys.inertia();
+  std::vector<double> rate(s.size(), 0.0);
+  if (rtol > 0.0)
+    for (const FiberRecord& f : sys.fibers())
+      for (int e = 0; e < f.elements; ++e)
+        rate[static_cast<std::size_t>(f.first_body + e)] = rtol * sys.rate_scale();
+  double e = 0.0;
+  for (std::size_t b = 0; b < s.size(); ++b) {
+    const BodyInertia& in = inertia[b];
+    if (in.motion == Motion::fixed) continue;
+    for (int i = 0; i < 3; ++i) {
+      const double ev = tol.velocity + rate[b] * std::abs(s.x[b][i]);
+      e += 0.5 * in.mass * ev * ev / (in.motion == Motion::along_axis ? 3.0 : 1.0);
+    }
+    if (in.motion == Motion::along_axis) continue;
+    const double ew = tol.angular_velocity + rate[b];
+    e += 0.5 * in.moments.sum() * ew * ew / (in.motion == Motion::planar ? 3.0 : 1.0);
+  }
+  return std::max(e, 1e-300);
+}
+
+/// The energy scale of one sample (simulation.hpp), from the row's energy columns.
+double sample_energy_scale(const std::vector<double>& row) {
+  const std::size_t n = row.size();  // ..., kinetic, bond, contact, dissipated, work, balance
+  const double kinetic = row[n - 6], bond = row[n - 5], contact = row[n - 4];
+  const double dissipated = row[n - 3], work = row[n - 2];
+  return std::max({kinetic + bond + contact, dissipated, std::abs(work)});
+}
+
+/// Body with the largest kinetic energy, and that energy.
+std::pair<std::size_t, double> most_kinetic_body(const State& s,
+                                                 const std::vector<BodyInertia>& inertia) {
+  std::pair<std::size_t, double> best{0, -1.0};
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const Vec3 iw = world_inertia(s.q[i], inertia[i].moments) * s.w[i];
+    const double e = 0.5 * inertia[i].mass * s.v[i].squaredNorm() + 0.5 * s.w[i].dot(iw);
+    if (!(e <= best.second)) best = {i, e};  // a NaN wins: it is what went wrong
+  }
+  return best;
+}
+
 }  // namespace
+
+std::string body_label(const CaseSpec& spec, const BuiltModel& model, std::size_t body) {
+  const DemSystem& sys = *model.system;
+  for (std::size_t f = 0; f < sys.fibers().size(); ++f) {
+    const FiberRecord& rec = sys.fibers()[f];
+    const auto first = static_cast<std::size_t>(rec.first_body);
+    if (body >= first && body < first + static_cast<std::size_t>(rec.elements))
+      return fmt::format("fiber {} element {}", f, body - first);
+  }
+  for (std::size_t i = 0; i < model.sphere_bodies.size(); ++i)
+    if (static_cast<std::size_t>(model.sphere_bodies[i]) == body)
+      return fmt::format("sphere {}", i);
+  // Load-cell plates are the remaining bodies, added in the order of their [[planes]] entries.
+  std::size_t plate = 0;
+  for (std::size_t b = 0; b < body; ++b) {
+    bool other = false;
+    for (const FiberRecord& rec : sys.fibers())
+      other = other || (b >= static_cast<std::size_t>(rec.first_body) &&
+                        b < static_cast<std::size_t>(rec.first_body + rec.elements));
+    for (const int sb : model.sphere_bodies) other = other || static_cast<std::size_t>(sb) == b;
+    if (!other) ++plate;
+  }
+  for (const PlaneSpec& pl : spec.planes)
+    if (pl.mass && plate-- == 0) return fmt::format("plane '{}'", pl.name);
+  return fmt::format("body {}", body);
+}
 
 SimulationResult simulate(const CaseSpec& spec, BuiltModel& model, const RunOptions& options) {
   using clock = std::chrono::steady_clock;
@@ -94,6 +171,13 @@ SimulationResult simulate(const CaseSpec& spec, BuiltModel& model, const RunOpti
   const std::vector<double> first = sample(model, *integrator, 0.0);
   const double e0 = first.back();
   result.rows.push_back(sample(model, *integrator, e0));
+  const double controlled_rtol = result.method == "explicit" ? 0.0 : model.integrator.rtol;
+  const auto floor = [&] {
+    return tolerance_energy(integrator->state(), sys, result.tolerances, controlled_rtol);
+  };
+  double energy_scale = std::max(floor(), sample_energy_scale(result.rows.back()));
+  result.checkpoint_time = integrator->time();
+  result.checkpoint_state = integrator->state();
   if (options.on_output) options.on_output(integrator->state(), 0.0, 0);
 
   auto last_report = wall0;
@@ -105,9 +189,30 @@ SimulationResult simulate(const CaseSpec& spec, BuiltModel& model, const RunOpti
       result.failed = true;
       result.error = fmt::format("{} integrator failed at t = {:.9g} s: {}", integrator->name(),
                                  e.t, e.what());
+      result.checkpoint_time = integrator->time();  // the integrator keeps its last good step
+      result.checkpoint_state = integrator->state();
       break;
     }
     result.rows.push_back(sample(model, *integrator, e0));
+    // Energy check (simulation.hpp): energy created, not lost; a NaN balance fails it too.
+    energy_scale = std::max({energy_scale, floor(), sample_energy_scale(result.rows.back())});
+    const double balance = result.rows.back().back();
+    const double imbalance = std::abs(balance) / energy_scale;
+    result.max_energy_imbalance =
+        std::isnan(imbalance) ? imbalance : std::max(result.max_energy_imbalance, imbalance);
+    if (!(balance <= spec.run.energy_tolerance * energy_scale)) {
+      const auto [body, kinetic] = most_kinetic_body(integrator->state(), sys.inertia());
+      result.failed = true;
+      result.error = fmt::format(
+          "{}: energy balance {:.4g} J exceeds {:g} x energy scale {:.4g} J "
+          "(run.energy_tolerance) at t = {:.9g} s: the energy budget no longer closes (an "
+          "unstable step or an energy source); largest kinetic energy in {} ({:.4g} J)",
+          integrator->name(), balance, spec.run.energy_tolerance, energy_scale, integrator->time(),
+          body_label(spec, model, body), kinetic);
+      break;
+    }
+    result.checkpoint_time = integrator->time();
+    result.checkpoint_state = integrator->state();
     if (model.contacts)
       result.critical_steps.contact =
           std::min(result.critical_steps.contact, model.contacts->step_limit(integrator->state()));
@@ -129,6 +234,7 @@ SimulationResult simulate(const CaseSpec& spec, BuiltModel& model, const RunOpti
   result.stats = integrator->stats();
   result.final_time = integrator->time();
   result.final_state = integrator->state();
+  result.energy_scale = energy_scale;
   result.wall_time = std::chrono::duration<double>(clock::now() - wall0).count();
   return result;
 }

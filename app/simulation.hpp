@@ -1,6 +1,33 @@
 #pragma once
 /// The run loop shared by `fiberdem run`, the verification suite and the benchmarks: advances
 /// the integrator from output time to output time, samples the time series, reports progress.
+///
+/// Blow-up stop. A run fails (SimulationResult::failed, exit 2 from `fiberdem run`) on a solver
+/// failure, which includes non-finite forces, and also when the run creates energy: at every
+/// output sample k,
+///   energy.balance_k > run.energy_tolerance * E_s,k   (default tolerance 0.5)
+/// with the run's energy scale
+///   E_s,k = max over the samples j <= k (t0 included) of
+///           max(kinetic_j + bond_j + contact_j, dissipated_j, |external_work_j|),
+/// and never below the kinetic energy of the vibrations that error control leaves unresolved,
+///   E_tol = 1/2 sum_b [m_b sum_i (atol_v + r_b |x_b,i|)^2 + tr(I_b) (atol_w + r_b)^2]
+/// over the motions body b has, with r_b = rtol omega for fiber elements (omega: the highest
+/// bond rate), 0 for other bodies and for explicit: the error test accepts a position error
+/// rtol |x| + atol_x, which in the stiffest bond mode holds 1/2 m omega^2 (rtol |x| + atol_x)^2
+/// (arkode leaves that much noise in small-load quasi-static runs). It also covers round-off
+/// for a system at rest. An accurate run keeps |balance| / E_s at the level
+/// of the integration error (at most 0.023 for the shipped cases, every method). Energy created
+/// by an instability shows up in both the balance and the kinetic energy (and any damping adds
+/// to `dissipated`, also positive), so the ratio climbs to 1 or beyond and the run stops within
+/// an e-fold or two of the growth becoming visible. The default 0.5 sits well above the worst
+/// accurate run seen, arkode in `fiberdem verify` (end_moment_circle m = 2 pi, n = 40: 0.14 of
+/// E_s created at start-up, where a Newton matrix refreshed every step brings it to 0.003). Only a
+/// positive balance stops a run: BDF's numerical damping of undamped modes removes energy that no
+/// ledger records (cvode, the undamped mode-1 vibration of `fiberdem verify`, E_b = 1e7: -10.6 % of
+/// E_s in 4.7 periods), which is an accuracy matter, not a blow-up; max_energy_imbalance reports
+/// both signs. The message names the balance, the bound, the simulated time and the body with the
+/// largest kinetic energy (fiber f element e, sphere i or plane 'name'); the checkpoint holds the
+/// last sample that passed.
 
 #include <functional>
 #include <iosfwd>
@@ -31,20 +58,30 @@ struct SimulationResult {
   double wall_time = 0.0;      ///< s
   bool failed = false;
   std::string error;        ///< what failed (when failed)
-  double final_time = 0.0;  ///< last time reached, s
+  double final_time = 0.0;  ///< last time reached, s (the last row of `rows`)
   State final_state;
+  /// Last good state, for the checkpoint: the final state, except when the energy check
+  /// failed, where it is the last sample that passed (one output interval earlier).
+  double checkpoint_time = 0.0;
+  State checkpoint_state;
   double max_quaternion_drift = 0.0;  ///< max | |q| - 1 | over the samples
+  double energy_scale = 0.0;          ///< E_s at the last sample, J (see above)
+  double max_energy_imbalance = 0.0;  ///< max over the samples of |energy.balance| / E_s
 
   /// Column index by name; throws std::out_of_range.
   std::size_t column(const std::string& name) const;
   std::vector<double> series(const std::string& name) const;
 };
 
-/// Runs the case to run.duration. Solver failures do not throw: the result says `failed`,
-/// keeps the samples so far and the last good state.
+/// Runs the case to run.duration. Solver failures and the energy check do not throw: the
+/// result says `failed`, keeps the samples so far and the last good state.
 SimulationResult simulate(const CaseSpec& spec, BuiltModel& model, const RunOptions& options = {});
 
 /// Column names of the time series of a system (DESIGN.md §5).
 std::vector<std::string> timeseries_columns(const BuiltModel& model);
+
+/// What a body is, for messages: "fiber 0 element 3", "sphere 1", "plane 'top'" (a plate) or
+/// "body 7".
+std::string body_label(const CaseSpec& spec, const BuiltModel& model, std::size_t body);
 
 }  // namespace fiberdem

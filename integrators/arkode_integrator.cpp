@@ -33,8 +33,17 @@ class ArkodeIntegrator final : public SundialsIntegrator {
     // Newton matrix leaves an uncontrolled part of it in the stage: the error stalled at ~1e-5
     // on an oscillator for every rtol below 1e-5 (tests/test_integrator_convergence.cpp).
     check(ARKStepSetPredictorMethod(mem_, 1), "ARKStepSetPredictorMethod");
+    // Newton matrix I - gamma J rebuilt (from the saved J: a KLU refactorisation) once
+    // gamma = h A_ii moved by 1 % instead of ARKODE's default 20 %. With the stale matrix the
+    // stiff bond modes gained energy: in the small-deflection verification run (20 elements,
+    // P = 1e-3 EI/L^2, rtol 1e-5) bond noise grew from 1e-16 J to 1e-6 J, 1e5 times the load's
+    // work, before bond damping absorbed it, and the energy stop (app/simulation.hpp) failed the
+    // run. With 1 %: 3.7e-12 J dissipated (work minus stored energy, as it should be), the same
+    // steps, no more setups there; +2 % steps, +3 % setups on cases/impact_demo.toml.
+    check(ARKStepSetDeltaGammaMax(mem_, 0.01), "ARKStepSetDeltaGammaMax");
     if (imex_)
       check(ARKStepSetStabilityFn(mem_, stability_callback, this), "ARKStepSetStabilityFn");
+    enable_quaternion_renormalisation();
   }
   ~ArkodeIntegrator() override { ARKStepFree(&mem_); }
 
@@ -57,6 +66,7 @@ class ArkodeIntegrator final : public SundialsIntegrator {
     s.current_order = settings_.order.value_or(3);
     s.min_step = min_step_;
     s.max_step = max_step_;
+    s.quaternion_renormalisations = renormalisations_;
     return s;
   }
 
@@ -72,6 +82,8 @@ class ArkodeIntegrator final : public SundialsIntegrator {
   void set_stop_time(double t_stop) override {
     check(ARKStepSetStopTime(mem_, t_stop), "ARKStepSetStopTime");
   }
+  /// One-step method: only y_n is needed, the step size and error history are kept.
+  void restart(double t) override { check(ARKStepReset(mem_, t, y_.get()), "ARKStepReset"); }
 
   static int implicit_callback(double t, N_Vector y, N_Vector ydot, void* self) {
     auto* me = static_cast<ArkodeIntegrator*>(self);

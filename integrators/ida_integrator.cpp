@@ -1,5 +1,6 @@
 #include "ida_integrator.hpp"
 
+#include <fmt/format.h>
 #include <ida/ida.h>
 #include <ida/ida_ls.h>
 #include <sunmatrix/sunmatrix_sparse.h>
@@ -29,26 +30,28 @@ class IdaIntegrator final : public SundialsIntegrator {
     check(IDASetMaxOrd(mem_, settings.order.value_or(2)), "IDASetMaxOrd");
     if (settings.max_step) check(IDASetMaxStep(mem_, *settings.max_step), "IDASetMaxStep");
     check(IDASetMaxNumSteps(mem_, -1), "IDASetMaxNumSteps");
+    enable_quaternion_renormalisation();
   }
   ~IdaIntegrator() override { IDAFree(&mem_); }
 
   std::string name() const override { return "ida"; }
 
   SolverStats stats() const override {
-    SolverStats s;
-    long v = 0;
-    IDAGetNumSteps(mem_, &v), s.steps = v;
-    IDAGetNumErrTestFails(mem_, &v), s.failed_steps = v;
+    SolverStats s = counters();
+    s.steps += before_restarts_.steps;
+    s.failed_steps += before_restarts_.failed_steps;
+    s.jacobian_evaluations += before_restarts_.jacobian_evaluations;
+    s.newton_iterations += before_restarts_.newton_iterations;
+    s.newton_failures += before_restarts_.newton_failures;
+    s.linear_setups += before_restarts_.linear_setups;
+    s.linear_iterations += before_restarts_.linear_iterations;
     s.rhs_evaluations = ode_.evaluations();
-    IDAGetNumJacEvals(mem_, &v), s.jacobian_evaluations = v;
-    IDAGetNumNonlinSolvIters(mem_, &v), s.newton_iterations = v;
-    IDAGetNumNonlinSolvConvFails(mem_, &v), s.newton_failures = v;
-    IDAGetNumLinSolvSetups(mem_, &v), s.linear_setups = v;
-    IDAGetNumLinIters(mem_, &v), s.linear_iterations = v;
     IDAGetLastStep(mem_, &s.last_step);
+    if (s.last_step == 0.0) s.last_step = before_restarts_.last_step;  // no step since IDAReInit
     IDAGetLastOrder(mem_, &s.current_order);
     s.min_step = min_step_;
     s.max_step = max_step_;
+    s.quaternion_renormalisations = renormalisations_;
     return s;
   }
 
@@ -65,6 +68,44 @@ class IdaIntegrator final : public SundialsIntegrator {
     check(IDASetStopTime(mem_, t_stop), "IDASetStopTime");
   }
   void set_step_cap(double h_max) override { check(IDASetMaxStep(mem_, h_max), "IDASetMaxStep"); }
+  /// IDAReInit from the renormalised y with the consistent y' = f(t, y), first step = the last
+  /// one. IDAReInit zeroes IDA's counters: they are kept in before_restarts_.
+  void restart(double t) override {
+    const SolverStats now = counters();
+    before_restarts_.steps += now.steps;
+    before_restarts_.failed_steps += now.failed_steps;
+    before_restarts_.jacobian_evaluations += now.jacobian_evaluations;
+    before_restarts_.newton_iterations += now.newton_iterations;
+    before_restarts_.newton_failures += now.newton_failures;
+    before_restarts_.linear_setups += now.linear_setups;
+    before_restarts_.linear_iterations += now.linear_iterations;
+    double h = 0.0;
+    IDAGetLastStep(mem_, &h);
+    if (h > 0.0) before_restarts_.last_step = h;
+    const int flag = rhs(t, N_VGetArrayPointer(y_.get()), N_VGetArrayPointer(yp_.get()), true);
+    if (flag != 0)
+      throw IntegrationError(
+          fmt::format("ida: right-hand side failed after renormalising the quaternions at t = "
+                      "{:.9g} s{}",
+                      t, callback_error_.empty() ? "" : " (" + callback_error_ + ")"),
+          t);
+    if (before_restarts_.last_step > 0.0)
+      check(IDASetInitStep(mem_, before_restarts_.last_step), "IDASetInitStep");
+    check(IDAReInit(mem_, t, y_.get(), yp_.get()), "IDAReInit");
+  }
+  /// IDA's counters since the last IDAInit/IDAReInit.
+  SolverStats counters() const {
+    SolverStats s;
+    long v = 0;
+    IDAGetNumSteps(mem_, &v), s.steps = v;
+    IDAGetNumErrTestFails(mem_, &v), s.failed_steps = v;
+    IDAGetNumJacEvals(mem_, &v), s.jacobian_evaluations = v;
+    IDAGetNumNonlinSolvIters(mem_, &v), s.newton_iterations = v;
+    IDAGetNumNonlinSolvConvFails(mem_, &v), s.newton_failures = v;
+    IDAGetNumLinSolvSetups(mem_, &v), s.linear_setups = v;
+    IDAGetNumLinIters(mem_, &v), s.linear_iterations = v;
+    return s;
+  }
 
   static int residual_callback(double t, N_Vector y, N_Vector yp, N_Vector r, void* self_) {
     auto* self = static_cast<IdaIntegrator*>(self_);
@@ -90,6 +131,7 @@ class IdaIntegrator final : public SundialsIntegrator {
 
   NVectorPtr yp_;
   void* mem_ = nullptr;
+  SolverStats before_restarts_;  ///< counters summed over the runs before each IDAReInit
 };
 
 }  // namespace

@@ -76,6 +76,8 @@ struct SolverStats {
   std::int64_t linear_iterations = 0;
   std::int64_t explicit_substeps = 0;
   std::int64_t stability_limited_steps = 0;
+  /// arkode, ida: renormalisations of the quaternions (each a solver restart)
+  std::int64_t quaternion_renormalisations = 0;
   double last_step = 0.0;  ///< s
   double min_step = 0.0;   ///< s, smallest accepted step
   double max_step = 0.0;   ///< s, largest accepted step

@@ -26,6 +26,20 @@ void check_sundials(int flag, const char* call, FlagNameFn flag_name, double t) 
       t);
 }
 
+double quaternion_renormalisation_threshold(double rtol, double atol_orientation) {
+  return 10.0 * (atol_orientation + rtol);
+}
+
+double quaternion_norm_drift(const double* y, std::size_t bodies) {
+  double drift = 0.0;
+  for (std::size_t b = 0; b < bodies; ++b) {
+    const double* q = y + b * kBodyStride + 3;
+    const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    drift = std::max(drift, std::abs(norm - 1.0));
+  }
+  return drift;
+}
+
 SundialsIntegrator::SundialsIntegrator(MechanicalSystem& system, const State& initial, double t0,
                                        const IntegratorSettings& settings)
     : system_(system),
@@ -82,6 +96,27 @@ int SundialsIntegrator::jacobian(double t, const double* y, SUNMatrix J) {
   });
 }
 
+void SundialsIntegrator::enable_quaternion_renormalisation() {
+  renormalisation_threshold_ =
+      quaternion_renormalisation_threshold(settings_.rtol, tolerances_.orientation);
+}
+
+bool SundialsIntegrator::renormalise_if_drifted() {
+  double* y = N_VGetArrayPointer(y_.get());
+  const std::size_t bodies = system_.body_count();
+  if (!(renormalisation_threshold_ > 0.0) ||
+      quaternion_norm_drift(y, bodies) <= renormalisation_threshold_)
+    return false;
+  for (std::size_t b = 0; b < bodies; ++b) {
+    double* q = y + b * kBodyStride + 3;
+    const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    if (!(norm > 0.0)) continue;  // a broken state: left to the solver's own failure path
+    for (int k = 0; k < 4; ++k) q[k] /= norm;
+  }
+  ++renormalisations_;
+  return true;
+}
+
 void SundialsIntegrator::update_ledger(double t_new, double t_old) {
   ode_.rhs(t_new, N_VGetArrayPointer(y_.get()), scratch_.data(), true);
   const Forces& f = ode_.forces();
@@ -114,6 +149,10 @@ void SundialsIntegrator::advance_to(double t_out) {
       throw IntegrationError(e.what() + detail, t_);
     }
     t_ = t_new;
+    if (renormalise_if_drifted()) {
+      restart(t_new);
+      if (t_new < t_out) set_stop_time(t_out);  // ARKStepReset clears the stop time
+    }
     unpack_state(N_VGetArrayPointer(y_.get()), state_);  // state_ = last good state
     update_ledger(t_new, t_old);
     if (contacts) system_.commit_explicit_step(t_new, t_new - t_old, state_);
