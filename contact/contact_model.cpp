@@ -247,8 +247,18 @@ ContactPoints single(const std::optional<ContactGeometry>& g) {
 }
 }  // namespace
 
-bool ContactModel::evaluate(const Pair& pair, double t, const State& s, EvaluatedPair& e) const {
+const ContactModel::Record* ContactModel::find_record(std::size_t k, int slot) const {
+  const int first = first_record_[k];
+  if (first < 0) return nullptr;
+  for (int i = first; i < first + record_count_[k]; ++i)
+    if (records_[static_cast<std::size_t>(i)].slot == slot)
+      return &records_[static_cast<std::size_t>(i)];
+  return nullptr;
+}
+
+bool ContactModel::evaluate(std::size_t k, double t, const State& s, EvaluatedPair& e) const {
   using Kind = ContactShape::Kind;
+  const Pair& pair = pairs_[k];
   const ContactShape& sb = shapes_[pair.b];
   ContactPoints points;
   int mat_a;
@@ -290,9 +300,9 @@ bool ContactModel::evaluate(const Pair& pair, double t, const State& s, Evaluate
   const MaterialPair& materials = material_pairs_[mat_a][sb.material];
   const double pair_mass = effective_mass(pair.a < 0 ? inf : mass_[pair.a], mass_[pair.b]);
   const Vec3 w_a = pair.a < 0 ? Vec3::Zero() : s.w[pair.a];
-  for (int k = 0; k < points.count; ++k) {
-    const ContactPoint& cp = points.point[k];
-    Evaluated& ev = e.point[k];
+  for (int m = 0; m < points.count; ++m) {
+    const ContactPoint& cp = points.point[m];
+    Evaluated& ev = e.point[m];
     ev.g = cp.geometry;
     ev.slot = cp.slot;
     // The share scales stiffnesses and damping mass alike (ContactPoint).
@@ -301,11 +311,11 @@ bool ContactModel::evaluate(const Pair& pair, double t, const State& s, Evaluate
     ev.p.G_star *= cp.share;
     ev.v_rel = point_velocity(s, pair.b, ev.g.point) - point_velocity(s, pair.a, ev.g.point);
     ev.spin = 0.5 * (w_a + s.w[pair.b]).dot(ev.g.normal);
-    const auto it = records_.find(key(pair, cp.slot));
-    if (it == records_.end()) {
+    const Record* record = find_record(k, cp.slot);
+    if (!record) {
       ev.history = ContactHistory{};
     } else {
-      const Record& r = it->second;
+      const Record& r = *record;
       const double dt = t - r.t;
       ev.history = advance_history(ev.p, ev.g, 0.5 * (r.v_rel + ev.v_rel), r.committed, dt,
                                    0.5 * (r.spin + ev.spin) * dt);
@@ -356,7 +366,7 @@ void ContactModel::add_forces(double t, const State& s, Forces& out) const {
       const Pair& pair = pairs_[k];
       if (!may_touch(capsules, pair.a, pair.b)) continue;
       EvaluatedPair e;
-      if (!evaluate(pair, t, s, e)) continue;
+      if (!evaluate(k, t, s, e)) continue;
       for (int m = 0; m < e.count; ++m) {
         const Evaluated& ev = e.point[m];
         const ContactForceResult r = hertz_mindlin_force(ev.p, ev.g, ev.v_rel, ev.history);
@@ -390,15 +400,12 @@ void ContactModel::add_forces(double t, const State& s, Forces& out) const {
 
 double ContactModel::elastic_energy(const State& s) const {
   double energy = 0.0;
-  for (const Pair& pair : pairs_) {
-    // energy of the committed state: each spring as committed (t = its commit time)
-    double t = 0.0;
-    for (int slot = 0; slot < max_contact_points; ++slot) {
-      const auto it = records_.find(key(pair, slot));
-      if (it != records_.end()) t = it->second.t;
-    }
+  for (std::size_t k = 0; k < pairs_.size(); ++k) {
+    // energy of the committed state: the springs as committed (t = their commit time)
+    const int first = first_record_[k];
+    const double t = first < 0 ? 0.0 : records_[static_cast<std::size_t>(first)].t;
     EvaluatedPair e;
-    if (!evaluate(pair, t, s, e)) continue;
+    if (!evaluate(k, t, s, e)) continue;
     for (int m = 0; m < e.count; ++m) {
       const Evaluated& ev = e.point[m];
       energy += hertz_mindlin_force(ev.p, ev.g, ev.v_rel, ev.history).elastic_energy;
@@ -413,10 +420,11 @@ std::vector<double> ContactModel::target_normal_forces(double t, const State& s)
   for (std::size_t i = 0; i < shapes_.size(); ++i)
     if (shapes_[i].kind == ContactShape::Kind::plate) plate_slot[i] = plates++;
   std::vector<double> forces(plates + walls_.size(), 0.0);
-  for (const Pair& pair : pairs_) {
+  for (std::size_t k = 0; k < pairs_.size(); ++k) {
+    const Pair& pair = pairs_[k];
     if (pair.a >= 0 && plate_slot[pair.a] < 0) continue;
     EvaluatedPair e;
-    if (!evaluate(pair, t, s, e)) continue;
+    if (!evaluate(k, t, s, e)) continue;
     double& target = pair.a < 0 ? forces[plates + (-1 - pair.a)] : forces[plate_slot[pair.a]];
     for (int m = 0; m < e.count; ++m) {
       const Evaluated& ev = e.point[m];
@@ -429,52 +437,96 @@ std::vector<double> ContactModel::target_normal_forces(double t, const State& s)
 }
 
 void ContactModel::commit_step(double t, double /*dt*/, const State& s) {
-  // The narrow phase in parallel (records in pair order per thread), the map serially.
-  thread_local std::vector<ThreadList<std::pair<std::uint64_t, Record>>> lists_scratch;
-  std::vector<ThreadList<std::pair<std::uint64_t, Record>>>& lists = lists_scratch;
+  // The narrow phase in parallel (records and step-limit terms in pair order per thread), the
+  // records and the Gershgorin sums serially in thread order: bit for bit the serial result.
+  // The same pass gives step_limit() of the committed state, which the integrators ask next.
+  struct alignas(64) ThreadPart {
+    std::vector<std::pair<std::size_t, Record>> records;  ///< (pair index, record)
+    std::vector<GershgorinTerm> terms;
+    double limit = inf;
+  };
+  thread_local std::vector<ThreadPart> parts_scratch;
+  std::vector<ThreadPart>& parts = parts_scratch;
   std::vector<Capsule>& capsules = capsule_scratch();
   const std::size_t n = pairs_.size();
   const int threads = team_for(n, parallel_pairs);
-  if (lists.size() < static_cast<std::size_t>(threads)) lists.resize(threads);
+  if (parts.size() < static_cast<std::size_t>(threads)) parts.resize(threads);
   capsules.resize(s.size());
   int team = 1;
 #pragma omp parallel num_threads(threads) if (threads > 1)
   {
-    const int id = omp_get_thread_num(), parts = omp_get_num_threads();
-    fill_capsules(shapes_, s, capsules, id, parts);
-    auto& list = lists[id].items;
-    list.clear();
+    const int id = omp_get_thread_num(), count = omp_get_num_threads();
+    fill_capsules(shapes_, s, capsules, id, count);
+    ThreadPart& part = parts[id];
+    part.records.clear();
+    part.terms.clear();
+    part.limit = inf;
 #pragma omp barrier
-    const auto [first, last] = part_range(n, id, parts);
+    const auto [first, last] = part_range(n, id, count);
     for (std::size_t k = first; k < last; ++k) {
       prefetch_capsules(capsules, pairs_, k, last);
       const Pair& pair = pairs_[k];
-      if (!may_touch(capsules, pair.a, pair.b)) continue;
       EvaluatedPair e;
-      if (!evaluate(pair, t, s, e)) continue;
+      const bool touching = may_touch(capsules, pair.a, pair.b) && evaluate(k, t, s, e);
+      part.limit = std::min(part.limit, pair_step_limit(k, s, touching ? &e : nullptr, part.terms));
+      if (!touching) continue;
       for (int m = 0; m < e.count; ++m) {
         const Evaluated& ev = e.point[m];
-        list.emplace_back(key(pair, ev.slot), Record{ev.history, ev.v_rel, ev.spin, t});
+        part.records.emplace_back(k, Record{ev.slot, ev.history, ev.v_rel, ev.spin, t});
       }
     }
-    if (id == 0) team = parts;
+    if (id == 0) team = count;
   }
-  std::unordered_map<std::uint64_t, Record> next;
-  next.reserve(records_.size());
-  std::int64_t active = 0;
-  for (int l = 0; l < team; ++l)
-    for (const auto& [k, record] : lists[l].items) {
-      ++active;
-      next[k] = record;
+  std::vector<Record> next;
+  next.reserve(records_.size() + 16);
+  std::fill(first_record_.begin(), first_record_.end(), -1);
+  std::fill(record_count_.begin(), record_count_.end(), 0);
+  double pair_limit = inf;
+  std::vector<std::vector<GershgorinTerm>*> terms;
+  for (int l = 0; l < team; ++l) {
+    ThreadPart& part = parts[l];
+    for (const auto& [k, record] : part.records) {
+      if (first_record_[k] < 0) first_record_[k] = static_cast<int>(next.size());
+      ++record_count_[k];
+      next.push_back(record);
     }
+    pair_limit = std::min(pair_limit, part.limit);
+    terms.push_back(&part.terms);
+  }
+  limit_ = combine_step_limit(s, pair_limit, terms);
   records_ = std::move(next);
-  stats_.active_contacts = active;
+  stats_.active_contacts = static_cast<std::int64_t>(records_.size());
   stats_.pair_tests += static_cast<std::int64_t>(pairs_.size());
   if (needs_rebuild(s)) build_list(s);
+  limit_state_ = s;
+  limit_valid_ = true;
 }
 
 double ContactModel::step_limit(const State& s) const {
-  double limit = inf;
+  if (limit_valid_ && s.x == limit_state_.x && s.v == limit_state_.v && s.w == limit_state_.w &&
+      s.q.size() == limit_state_.q.size() &&
+      std::equal(s.q.begin(), s.q.end(), limit_state_.q.begin(),
+                 [](const Quat& a, const Quat& b) { return a.coeffs() == b.coeffs(); }))
+    return limit_;
+  std::vector<GershgorinTerm> terms;
+  std::vector<Capsule>& capsules = capsule_scratch();
+  capsules.resize(s.size());
+  fill_capsules(shapes_, s, capsules, 0, 1);
+  double pair_limit = inf;
+  for (std::size_t k = 0; k < pairs_.size(); ++k) {
+    prefetch_capsules(capsules, pairs_, k, pairs_.size());
+    const Pair& pair = pairs_[k];
+    EvaluatedPair e;
+    const bool touching = may_touch(capsules, pair.a, pair.b) && evaluate(k, 0.0, s, e);
+    pair_limit = std::min(pair_limit, pair_step_limit(k, s, touching ? &e : nullptr, terms));
+  }
+  return combine_step_limit(s, pair_limit, {&terms});
+}
+
+double ContactModel::combine_step_limit(
+    const State& s, double pair_limit,
+    const std::vector<std::vector<GershgorinTerm>*>& terms) const {
+  double limit = pair_limit;
   // No body may cross more than half the skin in one step, or the Verlet list could miss a pair.
   for (std::size_t i = 0; i < shapes_.size(); ++i) {
     const double speed = s.v[i].norm() + s.w[i].norm() * axis_reach(shapes_[i]);
@@ -484,91 +536,93 @@ double ContactModel::step_limit(const State& s) const {
   // omega^2 <= max sum k_eff (1/m_a + 1/m_b) and g <= max sum c_n (1/m_a + 1/m_b) for the
   // normal damping c_n; velocity Verlet with damping is stable for h <= 2 / (g + sqrt(g^2 +
   // omega^2)) (the damping force is taken at the predicted velocity).
-  std::vector<double> omega2(shapes_.size(), 0.0), gamma(shapes_.size(), 0.0);
-  std::vector<Capsule>& capsules = capsule_scratch();
-  capsules.resize(s.size());
-  fill_capsules(shapes_, s, capsules, 0, 1);
-  for (std::size_t index = 0; index < pairs_.size(); ++index) {
-    prefetch_capsules(capsules, pairs_, index, pairs_.size());
-    const Pair& pair = pairs_[index];
-    EvaluatedPair e;
-    if (may_touch(capsules, pair.a, pair.b) && evaluate(pair, 0.0, s, e)) {
-      for (int m = 0; m < e.count; ++m) {
-        const Evaluated& ev = e.point[m];
-        const double inv_mass = 1.0 / point_mass(s, pair.a, ev.g.point, ev.g.normal) +
-                                1.0 / point_mass(s, pair.b, ev.g.point, ev.g.normal);
-        const double lambda = normal_contact_stiffness(ev.p, ev.g.overlap) * inv_mass;
-        const double g = tsuji_damping_coefficient(ev.p, ev.g.overlap) * inv_mass;
-        if (pair.a >= 0) {
-          omega2[pair.a] += lambda;
-          gamma[pair.a] += g;
-        }
-        omega2[pair.b] += lambda;
-        gamma[pair.b] += g;
-        // Unloading needs the same resolution as loading: with the closing speed alone the
-        // rebound half ran at the Gershgorin cap (~t_c/13), which cost up to 0.009 of the
-        // achieved restitution (e = 0.5) and 1.5e-4 of the energy of an elastic sphere chain
-        // (1.4e-3 during the event). |v_n| keeps both halves at contact_fraction t_c and leaves
-        // resting contacts (v_n ~ 0) to the Gershgorin cap (no cost measured on
-        // cases/impact_demo.toml). (The duration does not depend on the share.)
-        const double normal_speed = std::abs(ev.v_rel.dot(ev.g.normal));
-        if (normal_speed > 0.0)
-          limit = std::min(limit,
-                           settings_.contact_fraction * hertz_contact_duration(ev.p, normal_speed));
-      }
-      continue;
+  thread_local std::vector<double> omega2, gamma;
+  omega2.assign(shapes_.size(), 0.0);
+  gamma.assign(shapes_.size(), 0.0);
+  for (const std::vector<GershgorinTerm>* list : terms)
+    for (const GershgorinTerm& term : *list) {
+      omega2[term.body] += term.stiffness;
+      gamma[term.body] += term.damping;
     }
-    // Not touching yet: a pair that may close within the step must not jump deep into contact.
-    // The gap uses bounding spheres (an underestimate, so the limit errs on the safe side), and
-    // the Hertz time a rough R* (the smaller radius).
-    const ContactShape& sb = shapes_[pair.b];
-    const Vec3 vb = s.v[pair.b];
-    double gap, closing, r_star;
-    int mat_a;
-    double mass_a;
-    if (pair.a < 0) {
-      const ContactWall& w = walls_[-1 - pair.a];
-      mat_a = w.material;
-      mass_a = inf;
-      r_star = sb.radius;
-      if (w.kind == ContactWall::Kind::plane) {
-        gap = w.plane.normal.dot(s.x[pair.b] - w.plane.point) - bounding_radius(sb);
-        closing = -vb.dot(w.plane.normal);
-      } else {
-        const Vec3 d = s.x[pair.b] - w.cylinder.point;
-        const Vec3 radial = d - d.dot(w.cylinder.axis) * w.cylinder.axis;
-        const double r = radial.norm();
-        gap = w.cylinder.radius - r - bounding_radius(sb);
-        closing = r > 0.0 ? vb.dot(radial / r) : vb.norm();
-      }
-    } else {
-      const ContactShape& sa = shapes_[pair.a];
-      mat_a = sa.material;
-      mass_a = mass_[pair.a];
-      const Vec3 d = s.x[pair.b] - s.x[pair.a];
-      const Vec3 dv = vb - s.v[pair.a];
-      if (sa.kind == ContactShape::Kind::plate) {
-        const Vec3 n = (sa.normal.dot(d) >= 0.0 ? 1.0 : -1.0) * sa.normal;
-        gap = n.dot(d) - bounding_radius(sb);
-        closing = -dv.dot(n);
-        r_star = sb.radius;
-      } else {
-        const double dist = d.norm();
-        gap = dist - bounding_radius(sa) - bounding_radius(sb);
-        closing = dist > 0.0 ? -dv.dot(d / dist) : dv.norm();
-        r_star = 0.5 * std::min(sa.radius, sb.radius);
-      }
-    }
-    if (!(closing > 0.0)) continue;
-    const ContactPairProperties p = make_pair_properties(
-        material_pairs_[mat_a][sb.material], r_star, effective_mass(mass_a, mass_[pair.b]));
-    const double resolved = settings_.contact_fraction * hertz_contact_duration(p, closing);
-    limit = std::min(limit, std::max(resolved, 0.5 * std::max(gap, 0.0) / closing));
-  }
   const double w2 = omega2.empty() ? 0.0 : *std::max_element(omega2.begin(), omega2.end());
   const double g = gamma.empty() ? 0.0 : *std::max_element(gamma.begin(), gamma.end());
   if (w2 > 0.0)
     limit = std::min(limit, settings_.critical_fraction * 2.0 / (g + std::sqrt(g * g + w2)));
+  return limit;
+}
+
+double ContactModel::pair_step_limit(std::size_t k, const State& s, const EvaluatedPair* touching,
+                                     std::vector<GershgorinTerm>& terms) const {
+  const Pair& pair = pairs_[k];
+  double limit = inf;
+  if (touching) {
+    for (int m = 0; m < touching->count; ++m) {
+      const Evaluated& ev = touching->point[m];
+      const double inv_mass = 1.0 / point_mass(s, pair.a, ev.g.point, ev.g.normal) +
+                              1.0 / point_mass(s, pair.b, ev.g.point, ev.g.normal);
+      const double lambda = normal_contact_stiffness(ev.p, ev.g.overlap) * inv_mass;
+      const double g = tsuji_damping_coefficient(ev.p, ev.g.overlap) * inv_mass;
+      if (pair.a >= 0) terms.push_back({pair.a, lambda, g});
+      terms.push_back({pair.b, lambda, g});
+      // Unloading needs the same resolution as loading: with the closing speed alone the
+      // rebound half ran at the Gershgorin cap (~t_c/13), which cost up to 0.009 of the
+      // achieved restitution (e = 0.5) and 1.5e-4 of the energy of an elastic sphere chain
+      // (1.4e-3 during the event). |v_n| keeps both halves at contact_fraction t_c and leaves
+      // resting contacts (v_n ~ 0) to the Gershgorin cap (no cost measured on
+      // cases/impact_demo.toml). (The duration does not depend on the share.)
+      const double normal_speed = std::abs(ev.v_rel.dot(ev.g.normal));
+      if (normal_speed > 0.0)
+        limit = std::min(limit,
+                         settings_.contact_fraction * hertz_contact_duration(ev.p, normal_speed));
+    }
+    return limit;
+  }
+  // Not touching yet: a pair that may close within the step must not jump deep into contact.
+  // The gap uses bounding spheres (an underestimate, so the limit errs on the safe side), and
+  // the Hertz time a rough R* (the smaller radius).
+  const ContactShape& sb = shapes_[pair.b];
+  const Vec3 vb = s.v[pair.b];
+  double gap, closing, r_star;
+  int mat_a;
+  double mass_a;
+  if (pair.a < 0) {
+    const ContactWall& w = walls_[-1 - pair.a];
+    mat_a = w.material;
+    mass_a = inf;
+    r_star = sb.radius;
+    if (w.kind == ContactWall::Kind::plane) {
+      gap = w.plane.normal.dot(s.x[pair.b] - w.plane.point) - bounding_radius(sb);
+      closing = -vb.dot(w.plane.normal);
+    } else {
+      const Vec3 d = s.x[pair.b] - w.cylinder.point;
+      const Vec3 radial = d - d.dot(w.cylinder.axis) * w.cylinder.axis;
+      const double r = radial.norm();
+      gap = w.cylinder.radius - r - bounding_radius(sb);
+      closing = r > 0.0 ? vb.dot(radial / r) : vb.norm();
+    }
+  } else {
+    const ContactShape& sa = shapes_[pair.a];
+    mat_a = sa.material;
+    mass_a = mass_[pair.a];
+    const Vec3 d = s.x[pair.b] - s.x[pair.a];
+    const Vec3 dv = vb - s.v[pair.a];
+    if (sa.kind == ContactShape::Kind::plate) {
+      const Vec3 n = (sa.normal.dot(d) >= 0.0 ? 1.0 : -1.0) * sa.normal;
+      gap = n.dot(d) - bounding_radius(sb);
+      closing = -dv.dot(n);
+      r_star = sb.radius;
+    } else {
+      const double dist = d.norm();
+      gap = dist - bounding_radius(sa) - bounding_radius(sb);
+      closing = dist > 0.0 ? -dv.dot(d / dist) : dv.norm();
+      r_star = 0.5 * std::min(sa.radius, sb.radius);
+    }
+  }
+  if (!(closing > 0.0)) return limit;
+  const ContactPairProperties p = make_pair_properties(material_pairs_[mat_a][sb.material], r_star,
+                                                       effective_mass(mass_a, mass_[pair.b]));
+  const double resolved = settings_.contact_fraction * hertz_contact_duration(p, closing);
+  limit = std::min(limit, std::max(resolved, 0.5 * std::max(gap, 0.0) / closing));
   return limit;
 }
 
@@ -596,6 +650,14 @@ bool ContactModel::needs_rebuild(const State& s) const {
 void ContactModel::build_list(const State& s) {
   using Kind = ContactShape::Kind;
   ++stats_.list_builds;
+  // The records move with their pairs into the new list.
+  std::unordered_map<std::uint64_t, Record> kept;
+  kept.reserve(records_.size());
+  for (std::size_t k = 0; k < pairs_.size(); ++k)
+    for (int i = first_record_[k]; i >= 0 && i < first_record_[k] + record_count_[k]; ++i) {
+      const Record& r = records_[static_cast<std::size_t>(i)];
+      kept.emplace(key(pairs_[k], r.slot), r);
+    }
   built_x_ = s.x;
   built_q_ = s.q;
   pairs_.clear();
@@ -762,6 +824,18 @@ void ContactModel::build_list(const State& s) {
     }
   }
   stats_.candidate_pairs = static_cast<std::int64_t>(pairs_.size());
+  records_.clear();
+  first_record_.assign(pairs_.size(), -1);
+  record_count_.assign(pairs_.size(), 0);
+  if (kept.empty()) return;
+  for (std::size_t k = 0; k < pairs_.size(); ++k)
+    for (int slot = 0; slot < max_contact_points; ++slot) {
+      const auto it = kept.find(key(pairs_[k], slot));
+      if (it == kept.end()) continue;
+      if (first_record_[k] < 0) first_record_[k] = static_cast<int>(records_.size());
+      ++record_count_[k];
+      records_.push_back(it->second);
+    }
 }
 
 }  // namespace fiberdem

@@ -106,7 +106,9 @@ class ContactModel final : public ExplicitForceModel {
   const ContactStatistics& statistics() const { return stats_; }
 
  private:
+  /// What a touching point keeps from one accepted step to the next.
   struct Record {
+    int slot = 0;
     ContactHistory committed;
     Vec3 v_rel = Vec3::Zero();
     double spin = 0.0;  ///< mean angular velocity of the two bodies along the normal, rad/s
@@ -130,8 +132,20 @@ class ContactModel final : public ExplicitForceModel {
   };
 
   static std::uint64_t key(const Pair& p, int slot);
-  /// The touching points of a pair at (t, s); false when there are none.
-  bool evaluate(const Pair& pair, double t, const State& s, EvaluatedPair& e) const;
+  /// The touching points of pair pairs_[k] at (t, s); false when there are none.
+  bool evaluate(std::size_t k, double t, const State& s, EvaluatedPair& e) const;
+  /// Step limit of the touching points (Gershgorin terms and Hertz resolution) and of the
+  /// approach of pair k; see step_limit().
+  struct GershgorinTerm {
+    int body;
+    double stiffness;  ///< k_eff (1/m_a + 1/m_b), 1/s^2
+    double damping;    ///< c_n (1/m_a + 1/m_b), 1/s
+  };
+  double pair_step_limit(std::size_t k, const State& s, const EvaluatedPair* touching,
+                         std::vector<GershgorinTerm>& terms) const;
+  /// Combines the skin limit, the pair limits and the Gershgorin terms (in order) into a step.
+  double combine_step_limit(const State& s, double pair_limit,
+                            const std::vector<std::vector<GershgorinTerm>*>& terms) const;
   void build_list(const State& s);
   bool needs_rebuild(const State& s) const;
   Vec3 point_velocity(const State& s, int body, const Vec3& point) const;
@@ -145,7 +159,16 @@ class ContactModel final : public ExplicitForceModel {
   std::vector<std::vector<MaterialPair>> material_pairs_;
   ContactSettings settings_;
   std::vector<Pair> pairs_;
-  std::unordered_map<std::uint64_t, Record> records_;
+  /// The touching points at the last commit, by pair in pair order: pair k's are
+  /// records_[first_record_[k] ...] (record_count_[k] of them; first -1: none).
+  std::vector<Record> records_;
+  std::vector<int> first_record_;
+  std::vector<std::uint8_t> record_count_;
+  const Record* find_record(std::size_t k, int slot) const;
+  /// step_limit() of the last committed state, computed by commit_step() in the same pass
+  State limit_state_;
+  double limit_ = 0.0;
+  bool limit_valid_ = false;
   std::vector<Vec3> built_x_;
   std::vector<Quat> built_q_;
   ContactStatistics stats_;

@@ -19,6 +19,11 @@
 ///   exceeds the cap, it leaves the spring stretched against the motion (pushing forwards), and
 ///   the oblique impact test lost 12 % of its friction impulse that way.
 ///
+/// No rolling or twisting resistance: a contact transmits no moment beyond that of its force
+/// about the bodies' centres, so a straight fiber on a plane rolls about its axis as freely as a
+/// perfect cylinder. (Rolling-resistance models, e.g. the elastic-plastic spring-dashpot of Ai
+/// et al. 2011 used for non-spherical DEM, are not implemented.)
+///
 /// Mixing rule for unlike materials: e = min(e_a, e_b), mu = min(mu_a, mu_b). A contact is as
 /// lossy and as slippery as its worse partner, and a partner that should not matter (a rigid
 /// wall) can be given e = 1 and a large mu, so that a restitution calibrated against a wall is

@@ -137,7 +137,14 @@ void finish(Runner& runner, const RunKey& key, const SimulationResult& r, double
   for (Check& c : checks) runner.report().add_check(std::move(c));
 }
 
-template <class Job>
+struct Job {
+  double E_b;
+  int elements;
+  double param;
+  std::string method;
+};
+
+/// Every combination of the grid, in a fixed order.
 std::vector<Job> jobs_of(const Grid& grid) {
   std::vector<Job> jobs;
   for (double E_b : grid.moduli)
@@ -146,13 +153,6 @@ std::vector<Job> jobs_of(const Grid& grid) {
         for (const std::string& m : grid.methods) jobs.push_back({E_b, n, p, m});
   return jobs;
 }
-
-struct Job {
-  double E_b;
-  int elements;
-  double param;
-  std::string method;
-};
 
 // ---------------------------------------------------------------------------------------------
 
@@ -170,7 +170,7 @@ void fiber_flat_drop(const Grid& grid, Runner& runner) {
       "rebound speed over the impact speed equals e within 1 % for every bond modulus E_b and "
       "element count n (the single-point contact gave 0.50 at E_b = 1e2 and 0.65 at 1e10, and "
       "0.66 / 0.65 / 0.61 for 4 / 10 / 20 stiff elements).");
-  const std::vector<Job> jobs = jobs_of<Job>(grid);
+  const std::vector<Job> jobs = jobs_of(grid);
   runner.for_each(jobs.size(), [&](std::size_t i) {
     const Job& job = jobs[i];
     const double l = L / job.elements;
@@ -215,7 +215,7 @@ void fiber_resting_on_plane(const Grid& grid, Runner& runner) {
                   "the kinetic energy at the end below {:g} x weight x radius. The single-point "
                   "contact read 0.973-0.992 of the weight and kept 3.5e-16 J (4e-9 of W r).",
                   kWeightTolerance, kSettledEnergy));
-  const std::vector<Job> jobs = jobs_of<Job>(grid);
+  const std::vector<Job> jobs = jobs_of(grid);
   runner.for_each(jobs.size(), [&](std::size_t i) {
     const Job& job = jobs[i];
     CaseSpec spec = base_spec(f, job.E_b);
@@ -273,7 +273,7 @@ void parallel_elements(const Grid& grid, Runner& runner) {
                   "when parallel. The single-point contact gave e = 0.502 parallel and 0.656 "
                   "at 1e-9 rad, and then the pair spun.",
                   delta * 1e6, t_c * 1e6));
-  const std::vector<Job> jobs = jobs_of<Job>(grid);
+  const std::vector<Job> jobs = jobs_of(grid);
   runner.for_each(jobs.size(), [&](std::size_t i) {
     const Job& job = jobs[i];
     const double angle = job.param;
@@ -313,7 +313,7 @@ void short_element_fiber_at_rest(const Grid& grid, Runner& runner) {
       "by less than 1e-12 of L in 1 ms and no contact energy appears. When only bonded "
       "neighbours were excluded, 10 elements stretched the fiber by 7 % within 1 ms and held "
       "0.21 J of contact energy.");
-  const std::vector<Job> jobs = jobs_of<Job>(grid);
+  const std::vector<Job> jobs = jobs_of(grid);
   runner.for_each(jobs.size(), [&](std::size_t i) {
     const Job& job = jobs[i];
     CaseSpec spec = base_spec(f, job.E_b);
@@ -321,11 +321,11 @@ void short_element_fiber_at_rest(const Grid& grid, Runner& runner) {
     spec.planes.push_back(floor_plane(-1.0));
     spec.run.duration = duration;
     spec.run.output_interval = duration / 10.0;
+    spec.integrator.method = job.method;
     BuiltModel model = build_model(spec);
     const auto last = static_cast<std::size_t>(job.elements - 1);
     const double d0 =
         (model.system->initial_state().x[last] - model.system->initial_state().x[0]).norm();
-    spec.integrator.method = job.method;
     const SimulationResult r = simulate(spec, model);
     const RunKey key{name, "fiber at rest", job.E_b, job.method, job.elements};
     const double stretch = ((r.final_state.x[last] - r.final_state.x[0]).norm() - d0) / L;
