@@ -1,5 +1,6 @@
 # `fiberdem bench`: end-to-end method comparisons, linked into the executable.
-add_library(fiberdem_bench_lib STATIC quasi_static_cantilever.cpp contact_scaling.cpp bench_command.cpp)
+add_library(fiberdem_bench_lib STATIC quasi_static_cantilever.cpp contact_scaling.cpp colliding_bed.cpp
+  bench_command.cpp)
 target_link_libraries(fiberdem_bench_lib PUBLIC fiberdem_app PRIVATE fiberdem_warnings)
 
 # Google Benchmark micro-benchmarks of the hot paths (bond forces, Jacobian fill).

@@ -1,8 +1,10 @@
 #include "bench_command.hpp"
 
 #include <fmt/format.h>
+#include <cstdlib>
 #include <iostream>
 
+#include "bench/colliding_bed.hpp"
 #include "bench/contact_scaling.hpp"
 #include "bench/quasi_static_cantilever.hpp"
 
@@ -35,7 +37,29 @@ int bench_command(const BenchOptions& options) {
       std::string("contact_scaling").find(options.filter) != std::string::npos) {
     print_contact_scaling(ContactScalingOptions{});
   }
-  return 0;
+  int status = 0;
+  if (options.filter.empty() ||
+      std::string("colliding_bed").find(options.filter) != std::string::npos) {
+    CollidingBedOptions bed;
+    if (options.duration) {
+      bed.duration = *options.duration;
+    } else if (const char* d = std::getenv("FIBERDEM_BENCH_DURATION"); d && *d) {
+      char* end = nullptr;
+      bed.duration = std::strtod(d, &end);
+      if (*end != '\0') bed.duration = 0.0;
+    }
+    if (!(bed.duration > 0.0)) {
+      fmt::print(stderr, "colliding_bed: the duration (FIBERDEM_BENCH_DURATION) must be > 0 s\n");
+      return 2;
+    }
+    if (options.output_dir) {
+      bed.output_dir = *options.output_dir;
+    } else if (const char* o = std::getenv("FIBERDEM_BENCH_OUTPUT_DIR"); o && *o) {
+      bed.output_dir = o;
+    }
+    status = print_colliding_bed(bed);
+  }
+  return status;
 }
 
 }  // namespace fiberdem

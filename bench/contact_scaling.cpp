@@ -79,12 +79,57 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 
 }  // namespace
 
+std::vector<PlacedFiber> place_random_fibers(const FiberPlacement& p, std::mt19937_64& rng,
+                                             const std::function<void(int)>& on_placed) {
+  const double pi = std::numbers::pi;
+  const double r = p.radius, R = p.container_radius, H = p.height;
+  const double half_axis = 0.5 * p.axis_length;
+  const double element_length = p.axis_length / p.elements_per_fiber;
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  PlacementGrid grid(element_length + 2.0 * r);
+  const double tol = p.max_overlap * r;
+
+  std::vector<PlacedFiber> placed;
+  placed.reserve(static_cast<std::size_t>(p.fibers));
+  std::int64_t attempts = 0;
+  std::vector<std::pair<Vec3, Vec3>> segs(static_cast<std::size_t>(p.elements_per_fiber));
+  for (int f = 0; f < p.fibers; ++f) {
+    for (;;) {
+      if (++attempts > 1000LL * p.fibers + 100000)
+        throw std::runtime_error("place_random_fibers: bed too dense");
+      const double rr = R * std::sqrt(uni(rng)), th = 2.0 * pi * uni(rng);
+      const Vec3 c(rr * std::cos(th), rr * std::sin(th), H * uni(rng));
+      Vec3 dir(normal(rng), normal(rng), normal(rng));
+      dir.normalize();
+      const Vec3 start = c - half_axis * dir, end = c + half_axis * dir;
+      // walls: the ends (the deepest points of a capsule against a plane or the inner cylinder)
+      bool ok = true;
+      for (const Vec3& e : {start, end}) {
+        const double radial = Vec3(e.x(), e.y(), 0.0).norm();
+        if (e.z() < r - tol || e.z() > H - r || radial > R - r + tol) ok = false;
+      }
+      if (!ok) continue;
+      for (std::size_t i = 0; i < segs.size() && ok; ++i) {
+        const Vec3 a = start + (static_cast<double>(i) * element_length) * dir;
+        segs[i] = {a, a + element_length * dir};
+        ok = grid.max_overlap(segs[i].first, segs[i].second, r) <= tol;
+      }
+      if (!ok) continue;
+      for (const auto& [a, b] : segs) grid.add(a, b);
+      placed.push_back({start, end});
+      if (on_placed) on_placed(f);
+      break;
+    }
+  }
+  return placed;
+}
+
 ContactBed make_contact_bed(int elements, std::uint32_t seed, double max_overlap) {
   const double pi = std::numbers::pi;
   const int fibers = std::max(1, elements / elements_per_fiber);
   const double total_length = aspect_ratio * 2.0 * radius;
   const double axis_length = total_length - 2.0 * radius;
-  const double half_axis = 0.5 * axis_length;
   const double element_half = 0.5 * axis_length / elements_per_fiber;
   const double fiber_volume =
       pi * radius * radius * axis_length + 4.0 / 3.0 * pi * std::pow(radius, 3);
@@ -101,48 +146,22 @@ ContactBed make_contact_bed(int elements, std::uint32_t seed, double max_overlap
   const FiberMaterial fm{density, resin.youngs_modulus, resin.poisson_ratio, 0.1};
 
   std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> uni(0.0, 1.0);
   std::normal_distribution<double> normal(0.0, 1.0);
-  PlacementGrid grid(2.0 * (element_half + radius));
-  const double tol = max_overlap * radius;
-  const Vec3 axis_z = Vec3::UnitZ();
-
   std::vector<std::pair<Vec3, Vec3>> fiber_motion;  // (v, w) per fiber
-  std::int64_t attempts = 0;
-  std::vector<std::pair<Vec3, Vec3>> segs(elements_per_fiber);
-  for (int f = 0; f < fibers; ++f) {
-    for (;;) {
-      if (++attempts > 1000LL * fibers + 100000)
-        throw std::runtime_error("make_contact_bed: bed too dense");
-      const double rr = R * std::sqrt(uni(rng)), th = 2.0 * pi * uni(rng);
-      const Vec3 c(rr * std::cos(th), rr * std::sin(th), H * uni(rng));
-      Vec3 dir(normal(rng), normal(rng), normal(rng));
-      dir.normalize();
-      const Vec3 start = c - half_axis * dir, end = c + half_axis * dir;
-      // walls: the ends (the deepest points of a capsule against a plane or the inner cylinder)
-      bool ok = true;
-      for (const Vec3& e : {start, end}) {
-        const double radial = Vec3(e.x(), e.y(), 0.0).norm();
-        if (e.z() < radius - tol || e.z() > H - radius || radial > R - radius + tol) ok = false;
-      }
-      if (!ok) continue;
-      for (int i = 0; i < elements_per_fiber && ok; ++i) {
-        const Vec3 a = start + (2.0 * i * element_half) * dir;
-        segs[i] = {a, a + 2.0 * element_half * dir};
-        ok = grid.max_overlap(segs[i].first, segs[i].second, radius) <= tol;
-      }
-      if (!ok) continue;
-      for (const auto& [a, b] : segs) grid.add(a, b);
-      FiberGeometry g;
-      g.start = start;
-      g.end = end;
-      g.radius = radius;
-      g.elements = elements_per_fiber;
-      add_fiber(bed.system, g, fm);
-      fiber_motion.emplace_back(velocity_scale * Vec3(normal(rng), normal(rng), normal(rng)),
-                                spin_scale * Vec3(normal(rng), normal(rng), normal(rng)));
-      break;
-    }
+  const FiberPlacement placement{fibers, elements_per_fiber, radius, axis_length, R,
+                                 H,      max_overlap};
+  const std::vector<PlacedFiber> placed = place_random_fibers(placement, rng, [&](int) {
+    fiber_motion.emplace_back(velocity_scale * Vec3(normal(rng), normal(rng), normal(rng)),
+                              spin_scale * Vec3(normal(rng), normal(rng), normal(rng)));
+  });
+  const Vec3 axis_z = Vec3::UnitZ();
+  for (const PlacedFiber& pf : placed) {
+    FiberGeometry g;
+    g.start = pf.start;
+    g.end = pf.end;
+    g.radius = radius;
+    g.elements = elements_per_fiber;
+    add_fiber(bed.system, g, fm);
   }
 
   bed.state = bed.system.initial_state();
@@ -156,7 +175,9 @@ ContactBed make_contact_bed(int elements, std::uint32_t seed, double max_overlap
       const int b = rec.first_body + i;
       bed.state.v[b] = v + w.cross(bed.state.x[b] - centre);
       bed.state.w[b] = w;
-      bed.shapes.push_back({ContactShape::Kind::element, radius, element_half, axis_z, 0, fi, i});
+      ContactShape& shape = bed.shapes.emplace_back(
+          ContactShape{ContactShape::Kind::element, radius, element_half, axis_z, 0, fi, i});
+      shape.centre_offset = rec.axis_midpoint(i).z();
     }
   }
   bed.inertia = bed.system.inertia();
