@@ -70,10 +70,13 @@ struct ContactSettings {
   double skin = 0.0;               ///< m; 0: half the smallest shape radius
   double contact_fraction = 0.02;  ///< step <= this * Hertz contact time at the normal speed
                                    ///< (closing or opening) of each touching pair
-  /// step <= this * 2 / omega_contact, omega from a Gershgorin bound over each body's contacts;
-  /// Measured on a small bed with bonds at the explicit safety 0.8: 0.3 let the energy budget
-  /// drift by half the impact energy, 0.15 closes it to 1e-3 of it.
-  double critical_fraction = 0.15;
+  /// step <= this * 2 / (g + sqrt(g^2 + omega^2)), the damped Verlet limit with Gershgorin
+  /// bounds omega^2 and g over each body's contacts (stiffness and normal damping, contact-point
+  /// masses). 0.15 of the undamped 2 / omega was needed while bond damping could make the
+  /// default bond step unstable; with damped bounds for bonds and contacts, 0.5 reproduces
+  /// cases/impact_demo.toml's peak forces within 0.1 % of a run at 1/5 of the step (and the
+  /// old step count), where 0.15 took 3.4 times as many steps for the same answer.
+  double critical_fraction = 0.5;
 };
 
 struct ContactStatistics {

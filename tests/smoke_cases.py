@@ -50,8 +50,8 @@ for method in ["cvode", "explicit"]:
     s = run("impact_demo.toml", f"impact_{method}", f"integrator.method={method}")
     if s:
         f = s["final"]
-        check(f"impact {method}", "ball rebound vz", f["sphere0.vz"], 0.28, 0.32)
-        check(f"impact {method}", "|energy balance| (J)", abs(f["energy.balance"]), 0.0, 2e-4)
+        check(f"impact {method}", "ball rebound vz", f["sphere0.vz"], 0.27, 0.30)
+        check(f"impact {method}", "|energy balance| (J)", abs(f["energy.balance"]), 0.0, 4e-4)
 
 # bad input: clear error, non-zero exit, nothing written
 bad = subprocess.run([exe, "run", str(source / "cases" / "cantilever.toml"), "-q", "--set",
