@@ -1,5 +1,5 @@
 #pragma once
-/// Reader for TOML case files (DESIGN.md section 4): parses, applies `--set` overrides and
+/// Reader for TOML case files (README, Case files): parses, applies `--set` overrides and
 /// validates into a CaseSpec.
 
 #include <stdexcept>

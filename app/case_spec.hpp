@@ -1,5 +1,5 @@
 #pragma once
-/// Plain data read from a TOML case file (DESIGN.md section 4), SI units throughout.
+/// Plain data read from a TOML case file (README, Case files), SI units throughout.
 /// The parser (case_file.hpp) fills and validates it; build_system() turns it into a model.
 
 #include <array>

@@ -125,6 +125,7 @@ void add_contact_bodies(const CaseSpec& spec, BuiltModel& built) {
         built.plane_targets.emplace_back(pl.name, plates + static_cast<std::size_t>(w));
   }
 
+  built.plate_bodies = plate_bodies;
   ContactSettings settings;
   settings.contact_fraction = spec.integrator.contact_fraction;
   auto model = std::make_unique<ContactModel>(std::move(shapes), sys.inertia(), std::move(walls),

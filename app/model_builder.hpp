@@ -15,6 +15,7 @@ struct BuiltModel {
   IntegratorSettings integrator;
   const ContactModel* contacts = nullptr;  ///< owned by system; null without contact bodies
   std::vector<int> sphere_bodies;          ///< body index of [[spheres]] i
+  std::vector<std::pair<std::string, int>> plate_bodies;  ///< (name, body) of [[planes]] with mass
   /// plane.<name>.force: index into ContactModel::target_normal_forces() per [[planes]] entry
   std::vector<std::pair<std::string, std::size_t>> plane_targets;
 };

@@ -1,5 +1,5 @@
 #pragma once
-/// Result files of a run (DESIGN.md §5): timeseries.csv, summary.json, checkpoint.json (state at
+/// Result files of a run (README, Outputs): timeseries.csv, summary.json, checkpoint.json (state at
 /// the last time reached, for failures and later restarts) and legacy-VTK frames for ParaView.
 
 #include <filesystem>

@@ -124,7 +124,7 @@ std::pair<std::size_t, double> most_kinetic_body(const State& s,
 
 }  // namespace
 
-std::string body_label(const CaseSpec& spec, const BuiltModel& model, std::size_t body) {
+std::string body_label(const BuiltModel& model, std::size_t body) {
   const DemSystem& sys = *model.system;
   for (std::size_t f = 0; f < sys.fibers().size(); ++f) {
     const FiberRecord& rec = sys.fibers()[f];
@@ -135,18 +135,8 @@ std::string body_label(const CaseSpec& spec, const BuiltModel& model, std::size_
   for (std::size_t i = 0; i < model.sphere_bodies.size(); ++i)
     if (static_cast<std::size_t>(model.sphere_bodies[i]) == body)
       return fmt::format("sphere {}", i);
-  // Load-cell plates are the remaining bodies, added in the order of their [[planes]] entries.
-  std::size_t plate = 0;
-  for (std::size_t b = 0; b < body; ++b) {
-    bool other = false;
-    for (const FiberRecord& rec : sys.fibers())
-      other = other || (b >= static_cast<std::size_t>(rec.first_body) &&
-                        b < static_cast<std::size_t>(rec.first_body + rec.elements));
-    for (const int sb : model.sphere_bodies) other = other || static_cast<std::size_t>(sb) == b;
-    if (!other) ++plate;
-  }
-  for (const PlaneSpec& pl : spec.planes)
-    if (pl.mass && plate-- == 0) return fmt::format("plane '{}'", pl.name);
+  for (const auto& [name, b] : model.plate_bodies)
+    if (static_cast<std::size_t>(b) == body) return fmt::format("plane '{}'", name);
   return fmt::format("body {}", body);
 }
 
@@ -208,7 +198,7 @@ SimulationResult simulate(const CaseSpec& spec, BuiltModel& model, const RunOpti
           "(run.energy_tolerance) at t = {:.9g} s: the energy budget no longer closes (an "
           "unstable step or an energy source); largest kinetic energy in {} ({:.4g} J)",
           integrator->name(), balance, spec.run.energy_tolerance, energy_scale, integrator->time(),
-          body_label(spec, model, body), kinetic);
+          body_label(model, body), kinetic);
       break;
     }
     result.checkpoint_time = integrator->time();

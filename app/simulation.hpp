@@ -77,11 +77,11 @@ struct SimulationResult {
 /// result says `failed`, keeps the samples so far and the last good state.
 SimulationResult simulate(const CaseSpec& spec, BuiltModel& model, const RunOptions& options = {});
 
-/// Column names of the time series of a system (DESIGN.md §5).
+/// Column names of the time series of a system (README, Outputs).
 std::vector<std::string> timeseries_columns(const BuiltModel& model);
 
 /// What a body is, for messages: "fiber 0 element 3", "sphere 1", "plane 'top'" (a plate) or
 /// "body 7".
-std::string body_label(const CaseSpec& spec, const BuiltModel& model, std::size_t body);
+std::string body_label(const BuiltModel& model, std::size_t body);
 
 }  // namespace fiberdem

@@ -38,13 +38,7 @@ class IdaIntegrator final : public SundialsIntegrator {
 
   SolverStats stats() const override {
     SolverStats s = counters();
-    s.steps += before_restarts_.steps;
-    s.failed_steps += before_restarts_.failed_steps;
-    s.jacobian_evaluations += before_restarts_.jacobian_evaluations;
-    s.newton_iterations += before_restarts_.newton_iterations;
-    s.newton_failures += before_restarts_.newton_failures;
-    s.linear_setups += before_restarts_.linear_setups;
-    s.linear_iterations += before_restarts_.linear_iterations;
+    add_counters(s, before_restarts_);
     s.rhs_evaluations = ode_.evaluations();
     IDAGetLastStep(mem_, &s.last_step);
     if (s.last_step == 0.0) s.last_step = before_restarts_.last_step;  // no step since IDAReInit
@@ -56,6 +50,16 @@ class IdaIntegrator final : public SundialsIntegrator {
   }
 
  private:
+  /// The counters IDAReInit zeroes, summed.
+  static void add_counters(SolverStats& into, const SolverStats& from) {
+    into.steps += from.steps;
+    into.failed_steps += from.failed_steps;
+    into.jacobian_evaluations += from.jacobian_evaluations;
+    into.newton_iterations += from.newton_iterations;
+    into.newton_failures += from.newton_failures;
+    into.linear_setups += from.linear_setups;
+    into.linear_iterations += from.linear_iterations;
+  }
   void check(int flag, const char* call) const {
     check_sundials(flag, call, IDAGetReturnFlagName, t_);
   }
@@ -71,14 +75,7 @@ class IdaIntegrator final : public SundialsIntegrator {
   /// IDAReInit from the renormalised y with the consistent y' = f(t, y), first step = the last
   /// one. IDAReInit zeroes IDA's counters: they are kept in before_restarts_.
   void restart(double t) override {
-    const SolverStats now = counters();
-    before_restarts_.steps += now.steps;
-    before_restarts_.failed_steps += now.failed_steps;
-    before_restarts_.jacobian_evaluations += now.jacobian_evaluations;
-    before_restarts_.newton_iterations += now.newton_iterations;
-    before_restarts_.newton_failures += now.newton_failures;
-    before_restarts_.linear_setups += now.linear_setups;
-    before_restarts_.linear_iterations += now.linear_iterations;
+    add_counters(before_restarts_, counters());
     double h = 0.0;
     IDAGetLastStep(mem_, &h);
     if (h > 0.0) before_restarts_.last_step = h;

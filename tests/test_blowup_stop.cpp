@@ -166,10 +166,10 @@ TEST(BlowupStop, BodiesAreNamedAsTheCaseFileNamesThem) {
   const CaseSpec spec = read_case_file(FIBERDEM_SOURCE_DIR "/cases/impact_demo.toml");
   const BuiltModel model = build_model(spec);
   const DemSystem& sys = *model.system;
-  EXPECT_EQ(body_label(spec, model, static_cast<std::size_t>(sys.fibers()[1].first_body + 3)),
+  EXPECT_EQ(body_label(model, static_cast<std::size_t>(sys.fibers()[1].first_body + 3)),
             "fiber 1 element 3");
-  EXPECT_EQ(body_label(spec, model, static_cast<std::size_t>(model.sphere_bodies[0])), "sphere 0");
-  EXPECT_EQ(body_label(spec, model, sys.body_count() - 1), "plane 'top'");  // the one plate
+  EXPECT_EQ(body_label(model, static_cast<std::size_t>(model.sphere_bodies[0])), "sphere 0");
+  EXPECT_EQ(body_label(model, sys.body_count() - 1), "plane 'top'");  // the one plate
 }
 
 TEST(BlowupStop, EnergyToleranceKey) {

@@ -1,6 +1,6 @@
 // Hertz-Mindlin contact law: mixing, conformance (force = -dE/d(delta)), tangential history,
 // Coulomb cap, restitution calibration, and impacts integrated with velocity Verlet against the
-// REFERENCES.md numbers.
+// published Hertz numbers (Chung & Ooi 2011).
 
 #include <gtest/gtest.h>
 
@@ -295,7 +295,7 @@ TEST(ContactLaw, CalibrationOfClampedDamping) {
       EXPECT_GT(a, tsuji_alpha_analytic(e));
     }
   }
-  // REFERENCES.md: clamping with the analytic alpha raises e = 0.5 to 0.55.
+  // Clamping with the analytic alpha raises e = 0.5 to 0.55.
   EXPECT_NEAR(tsuji_restitution(tsuji_alpha_analytic(0.5), true), 0.55, 0.001);
   EXPECT_THROW(tsuji_alpha_clamped(0.0), std::invalid_argument);
   EXPECT_THROW(tsuji_alpha_clamped(1.1), std::invalid_argument);

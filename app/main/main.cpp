@@ -1,4 +1,4 @@
-/// fiberdem command line (DESIGN.md §6).
+/// fiberdem command line (README, commands).
 #include <CLI/CLI.hpp>
 #include <iostream>
 
