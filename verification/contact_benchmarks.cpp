@@ -54,7 +54,7 @@ constexpr double kImplicitAtolVelocity = 2e-8;  ///< of the impact speed
 const std::vector<std::string> kAllMethods{"explicit", "cvode", "ida", "arkode"};
 
 // ---------------------------------------------------------------------------------------------
-// Materials and the Hertz reference (REFERENCES.md, independent of the contact code)
+// Materials and the Hertz reference (closed forms, independent of the contact code)
 // ---------------------------------------------------------------------------------------------
 
 struct Mat {
@@ -101,7 +101,7 @@ double capsule_mass(const Mat& m, double r, double l) {
   return m.density * (kPi * r * r * l + 4.0 / 3.0 * kPi * r * r * r);
 }
 
-/// Undamped Hertz impact at normal relative speed v (REFERENCES.md, Johnson 1985 ch. 11).
+/// Undamped Hertz impact at normal relative speed v (Johnson 1985, ch. 11).
 struct Hertz {
   double E_star = 0.0, R_star = 0.0, m_star = 0.0, v = 0.0;
   double k() const { return 4.0 / 3.0 * E_star * std::sqrt(R_star); }
@@ -508,16 +508,16 @@ void hertz_benchmark(const std::string& name, const std::vector<Scenario>& scena
   }
 }
 
-/// The reference formulas against the worked numbers of REFERENCES.md (Chung & Ooi tests 1-2).
+/// The reference formulas against the worked numbers of Chung & Ooi (2011), tests 1-2.
 void reference_table_checks(Runner& runner, const std::string& name, const Hertz& h,
                             const std::string& label, double E, double delta, double force,
                             double t_c) {
   const RunKey key{name, label, E, "analytic", 0};
   runner.report().add_check(
-      relative_check(key, "REFERENCES delta_max [m]", h.delta_max(), delta, 1e-4));
+      relative_check(key, "Chung & Ooi delta_max [m]", h.delta_max(), delta, 1e-4));
   runner.report().add_check(
-      relative_check(key, "REFERENCES F_max [N]", h.force_max(), force, 1e-4));
-  runner.report().add_check(relative_check(key, "REFERENCES t_c [s]", h.duration(), t_c, 1e-4));
+      relative_check(key, "Chung & Ooi F_max [N]", h.force_max(), force, 1e-4));
+  runner.report().add_check(relative_check(key, "Chung & Ooi t_c [s]", h.duration(), t_c, 1e-4));
   runner.report().add_check(
       relative_check(key, "t_c closed form [s]", h.duration_closed_form(), h.duration(), 1e-6));
 }
@@ -537,7 +537,7 @@ void sphere_plane_hertz(const Grid& grid, Runner& runner) {
       "contact time between the interpolated zero crossings of the overlap, all sampled every "
       "t_c/50; asserted within 1 %. Rebound |v_out|/|v_in| within 0.5 % in that run and in an "
       "unsampled run (a single output at the end, so the integrator takes its default steps). "
-      "The 'analytic' rows check the formulas against the REFERENCES table and the mixing rule's "
+      "The 'analytic' rows check the formulas against the Chung & Ooi (2011) table and the mixing rule's "
       "E* for a rigid wall (E = 1e20 and E = +inf, accepted by the law but not by case files).");
   // Analytic rows: the reference table, and E* of the rigid wall.
   reference_table_checks(runner, name, scenarios[0].ref, scenarios[0].label, kAlAlloy.E, 49.717e-6,

@@ -3,8 +3,8 @@
 /// sphero-cylinder elements on a plane and on each other), restitution over two decades of impact
 /// speed, oblique impact with friction (Chung & Ooi 2011, test 4), energy conservation in an
 /// elastic chain of spheres, and the agreement of the four integration methods on the same
-/// impact. References: /work/shared/REFERENCES.md (Hertz, Johnson 1985 ch. 11; restitution;
-/// rigid-body impulse theory and Maw, Barber & Fawcett 1976 for oblique impact).
+/// impact. References: Hertz (Johnson 1985, ch. 11), the restitution of the damped law, and
+/// rigid-body impulse theory and Maw, Barber & Fawcett (1976) for oblique impact.
 ///
 /// Every run is built as a CaseSpec in code and goes through build_model() and simulate(), the
 /// path of `fiberdem run`. Measurements come from the time series and an on_output probe that
