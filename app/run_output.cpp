@@ -72,7 +72,15 @@ json case_json(const CaseSpec& c) {
   return j;
 }
 
-json stats_json(const SolverStats& s) {
+void write_json(const std::filesystem::path& file, const json& j) {
+  std::ofstream out(file);
+  out << j.dump(2) << '\n';
+  if (!out) throw std::runtime_error("cannot write " + file.string());
+}
+
+}  // namespace
+
+nlohmann::json solver_statistics_json(const SolverStats& s) {
   return {{"steps", s.steps},
           {"failed_steps", s.failed_steps},
           {"rhs_evaluations", s.rhs_evaluations},
@@ -88,14 +96,6 @@ json stats_json(const SolverStats& s) {
           {"max_step", s.max_step},
           {"last_order", s.current_order}};
 }
-
-void write_json(const std::filesystem::path& file, const json& j) {
-  std::ofstream out(file);
-  out << j.dump(2) << '\n';
-  if (!out) throw std::runtime_error("cannot write " + file.string());
-}
-
-}  // namespace
 
 void write_timeseries_csv(const std::filesystem::path& file, const SimulationResult& r) {
   auto out = fmt::output_file(file.string());
@@ -134,7 +134,7 @@ void write_summary_json(const std::filesystem::path& file, const CaseSpec& spec,
                          {"bond", finite_or_null(c.bond)},
                          {"contact", finite_or_null(c.contact)},
                          {"min", finite_or_null(c.min())}};
-  j["solver_statistics"] = stats_json(r.stats);
+  j["solver_statistics"] = solver_statistics_json(r.stats);
   j["wall_time_s"] = r.wall_time;
   j["final_time_s"] = r.final_time;
   j["max_quaternion_norm_drift"] = r.max_quaternion_drift;

@@ -4,10 +4,15 @@
 
 #include <filesystem>
 
+#include <nlohmann/json.hpp>
+
 #include "app/case_spec.hpp"
 #include "app/simulation.hpp"
 
 namespace fiberdem {
+
+/// Every SolverStats counter, as summary.json's "solver_statistics" object.
+nlohmann::json solver_statistics_json(const SolverStats& s);
 
 void write_timeseries_csv(const std::filesystem::path& file, const SimulationResult& r);
 void write_summary_json(const std::filesystem::path& file, const CaseSpec& spec,

@@ -17,6 +17,7 @@
 #include <random>
 
 #include "app/model_builder.hpp"
+#include "app/run_output.hpp"
 #include "app/simulation.hpp"
 #include "bench/contact_scaling.hpp"
 
@@ -294,7 +295,6 @@ int print_colliding_bed(const CollidingBedOptions& options) {
   j["load_average"] = load_average();
   nlohmann::json jr = nlohmann::json::array();
   for (const CollidingBedRow& r : rows) {
-    const SolverStats& s = r.stats;
     jr.push_back({{"method", r.method},
                   {"bond_modulus", r.bond_modulus},
                   {"wall_s", r.wall_time},
@@ -304,21 +304,13 @@ int print_colliding_bed(const CollidingBedOptions& options) {
                   {"simulated_s", r.simulated_time},
                   {"build_s", r.build_time},
                   {"explicit_step", r.explicit_step},
-                  {"steps", s.steps},
-                  {"failed_steps", s.failed_steps},
-                  {"rhs_evaluations", s.rhs_evaluations},
-                  {"jacobian_evaluations", s.jacobian_evaluations},
-                  {"newton_iterations", s.newton_iterations},
-                  {"newton_failures", s.newton_failures},
-                  {"linear_setups", s.linear_setups},
-                  {"min_step", s.min_step},
-                  {"max_step", s.max_step},
                   {"active_contacts", r.active_contacts},
                   {"list_builds", r.list_builds},
                   {"kinetic_energy", r.kinetic_energy},
                   {"energy_balance_rel", r.energy_balance},
                   {"failed", r.failed},
-                  {"error", r.error}});
+                  {"error", r.error},
+                  {"solver_statistics", solver_statistics_json(r.stats)}});
   }
   j["rows"] = jr;
   j["ratios"] = ratios;
