@@ -1,5 +1,7 @@
 #include "sundials_integrator.hpp"
 
+#include "integrators/analytic_jacobian.hpp"
+
 #include <fmt/format.h>
 #include <sunlinsol/sunlinsol_klu.h>
 #include <sunmatrix/sunmatrix_sparse.h>
@@ -47,6 +49,7 @@ SundialsIntegrator::SundialsIntegrator(MechanicalSystem& system, const State& in
       tolerances_(resolve_tolerances(settings, system)),
       ode_(system),
       pattern_(system.body_count(), system.implicit_coupling()),
+      analytic_(system, pattern_),
       state_(initial),
       t_(t0) {
   if (settings.linear_solver != "klu")
@@ -87,8 +90,11 @@ int SundialsIntegrator::rhs(double t, const double* y, double* ydot, bool includ
 int SundialsIntegrator::jacobian(double t, const double* y, SUNMatrix J) {
   return guarded([&] {
     pattern_.write_pattern(SUNSparseMatrix_IndexPointers(J), SUNSparseMatrix_IndexValues(J));
-    // Implicit forces only: contacts stay out of the Newton matrix. The solver's f(y) may
-    // include them, so the base point is evaluated here.
+    // Implicit forces only: contacts stay out of the Newton matrix. Analytic where the system
+    // linearises its implicit forces (integrators/analytic_jacobian.hpp), else colour-compressed
+    // finite differences, whose base point is evaluated here (the solver's f(y) may include
+    // contacts).
+    if (analytic_.fill(t, y, SUNSparseMatrix_Data(J))) return;
     auto f = [&](const double* yy, double* ff) { ode_.rhs(t, yy, ff, false); };
     jacobian_base_.resize(ode_.size());
     f(y, jacobian_base_.data());

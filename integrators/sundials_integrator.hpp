@@ -42,6 +42,7 @@
 #include <sundials/sundials_linearsolver.h>
 #include <sundials/sundials_matrix.h>
 
+#include "integrators/analytic_jacobian.hpp"
 #include "integrators/block_jacobian.hpp"
 #include "integrators/integrator.hpp"
 #include "integrators/rigid_body_ode.hpp"
@@ -137,6 +138,7 @@ class SundialsIntegrator : public Integrator {
   SundialsContext ctx_;
   RigidBodyOde ode_;
   BlockJacobian pattern_;
+  AnalyticJacobian analytic_;  ///< built once; fill() is false where the system has none
   NVectorPtr y_;
   SunMatrixPtr matrix_;
   LinearSolverPtr linear_solver_;

@@ -88,4 +88,109 @@ BondEvaluation BeamBond::evaluate(const BondEndPose& a, const BondEndPose& b) co
   return e;
 }
 
+// Linearisation. Every quantity's differential is a 3x12 (or 1x12) matrix acting on
+// z = (dx_a, dphi_a, dx_b, dphi_b) or on y = (dv_a, dw_a, dv_b, dw_b). A world rotation
+// increment turns body vectors as dr = dphi x r = -[r]x dphi, so
+//   drho_e = -[rho_e] dphi_e,  da_z = -[a_z] dphi_a,  db_z = -[b_z] dphi_b,
+//   dd = dx_b - [rho_b] dphi_b - dx_a + [rho_a] dphi_a.
+// Relative rotation: A^T B -> exp(-A^T dphi_a) A^T B exp(B^T dphi_b), and with
+// Jl^-1(theta) A^T = Jr^-1(theta) B^T (Jl = Exp(theta) Jr) this gives
+//   dtheta = Jr^-1(theta) B^T (dphi_b - dphi_a).
+// Products follow d(p x q) = -[q]x dp + [p]x dq. The bending torque tau_b = -B Jr^-T m,
+// m = K_theta theta, has d tau_b = [u]x dphi_b - B (N + Jr^-T K_theta) dtheta with u = -tau_b and
+// N = d(Jr^-T m)/dtheta at fixed m (right_jacobian_inverse_transpose_derivative). Damping:
+// dn = (I - n n^T) (da_z + db_z) / |a_z + b_z| (dn = da_z on the degenerate branch), the lever
+// arms l_a = rho_a + d/2, l_b = rho_b - d/2, the relative velocity
+// u = v_b + w_b x l_b - v_a - w_a x l_a (du/dz = [w_b]x dl_b - [w_a]x dl_a), and
+// f_d = -(c_s u + (c_n - c_s)(u.n) n), m_d = -(c_b w_r + (c_t - c_b)(w_r.n) n), w_r = w_b - w_a.
+BondLinearisation BeamBond::linearise(const BondEndPose& a, const BondEndPose& b) const {
+  using Row = Eigen::Matrix<double, 1, 12>;
+  using Mat312 = Eigen::Matrix<double, 3, 12>;
+  const Kinematics k = kinematics(a_, b_, a, b);
+  const Mat3 id = Mat3::Identity();
+  const Vec3 az = k.fa.col(2), bz = k.fb.col(2);
+  // m in column block 0 (x_a or v_a), 1 (phi_a or w_a), 2 (x_b or v_b) or 3 (phi_b or w_b)
+  auto at = [](int block, const Mat3& m) {
+    Mat312 out = Mat312::Zero();
+    out.middleCols<3>(3 * block) = m;
+    return out;
+  };
+
+  // Differentials of the geometry with respect to z.
+  const Mat312 p_a = at(1, -skew(k.rho_a)), p_b = at(3, -skew(k.rho_b));
+  const Mat312 dd = p_b - p_a + at(2, id) - at(0, id);
+  const Mat312 daz = at(1, -skew(az)), dbz = at(3, -skew(bz));
+
+  // Stretch and shear: g = k_s d + kappa (s_a a_z + s_b b_z), s_e = d.e_z.
+  const double kappa = 0.5 * (k_.normal - k_.shear);
+  const double sa = k.d.dot(az), sb = k.d.dot(bz);
+  const Vec3 g = k_.shear * k.d + kappa * (sa * az + sb * bz);
+  const Row dsa = az.transpose() * dd + k.d.transpose() * daz;
+  const Row dsb = bz.transpose() * dd + k.d.transpose() * dbz;
+  const Mat312 dg = k_.shear * dd + kappa * (az * dsa + sa * daz + bz * dsb + sb * dbz);
+  Mat312 dfa = dg, dfb = -dg;
+  Mat312 dta = -skew(g) * p_a + skew(k.rho_a) * dg - kappa * az.cross(k.d) * dsa -
+               kappa * sa * (-skew(k.d) * daz + skew(az) * dd);
+  Mat312 dtb = skew(g) * p_b - skew(k.rho_b) * dg - kappa * bz.cross(k.d) * dsb -
+               kappa * sb * (-skew(k.d) * dbz + skew(bz) * dd);
+
+  // Bending and twist.
+  const Vec3 kt(k_.bending, k_.bending, k_.twist);
+  const Vec3 m = kt.cwiseProduct(k.theta);
+  const Mat3 jri = right_jacobian_inverse(k.theta);
+  const Mat3 jb = jri * k.fb.transpose();
+  const Mat312 dtheta = at(3, jb) - at(1, jb);
+  const Vec3 u_bend = k.fb * (jri.transpose() * m);  // -tau_b
+  const Mat3 dwm =
+      right_jacobian_inverse_transpose_derivative(k.theta, m) + jri.transpose() * kt.asDiagonal();
+  const Mat312 dtau_b = at(3, skew(u_bend)) - k.fb * dwm * dtheta;
+  dtb += dtau_b;
+  dta -= dtau_b;
+
+  BondLinearisation out;
+  Mat312 vfa = Mat312::Zero(), vfb = Mat312::Zero(), vta = Mat312::Zero(), vtb = Mat312::Zero();
+  if (c_.normal > 0.0 || c_.shear > 0.0 || c_.bending > 0.0 || c_.twist > 0.0) {
+    const Vec3 nsum = az + bz;
+    const double nn = nsum.norm();
+    Vec3 n;
+    Mat312 dn;
+    if (nn > 1e-12) {
+      n = nsum / nn;
+      dn = (id - n * n.transpose()) / nn * (daz + dbz);
+    } else {
+      n = az;
+      dn = daz;
+    }
+    const Vec3 lever_a = k.rho_a + 0.5 * k.d, lever_b = k.rho_b - 0.5 * k.d;
+    const Mat312 dlever_a = p_a + 0.5 * dd, dlever_b = p_b - 0.5 * dd;
+    const Vec3 u = (b.v + b.w.cross(lever_b)) - (a.v + a.w.cross(lever_a));
+    const Mat312 du_z = skew(b.w) * dlever_b - skew(a.w) * dlever_a;
+    const Mat312 du_y = at(2, id) - at(0, id) + at(1, skew(lever_a)) - at(3, skew(lever_b));
+    const double cns = c_.normal - c_.shear, ctb = c_.twist - c_.bending;
+    const double un = u.dot(n);
+    const Vec3 fd = -(c_.shear * u + cns * un * n);
+    const Mat3 nnt = n * n.transpose();
+    const Mat312 dfd_z =
+        -(c_.shear * du_z + cns * (n * (n.transpose() * du_z + u.transpose() * dn) + un * dn));
+    const Mat312 dfd_y = -(c_.shear * du_y + cns * nnt * du_y);
+    const Vec3 wr = b.w - a.w;
+    const double wn = wr.dot(n);
+    const Mat312 dwr_y = at(3, id) - at(1, id);
+    const Mat312 dmd_z = -ctb * (n * (wr.transpose() * dn) + wn * dn);
+    const Mat312 dmd_y = -(c_.bending * dwr_y + ctb * nnt * dwr_y);
+    // F_b += f_d, F_a -= f_d, T_b += l_b x f_d + m_d, T_a -= l_a x f_d + m_d.
+    dfb += dfd_z;
+    dfa -= dfd_z;
+    dtb += -skew(fd) * dlever_b + skew(lever_b) * dfd_z + dmd_z;
+    dta -= -skew(fd) * dlever_a + skew(lever_a) * dfd_z + dmd_z;
+    vfb = dfd_y;
+    vfa = -dfd_y;
+    vtb = skew(lever_b) * dfd_y + dmd_y;
+    vta = -(skew(lever_a) * dfd_y + dmd_y);
+  }
+  out.stiffness << -dfa, -dta, -dfb, -dtb;
+  out.damping << -vfa, -vta, -vfb, -vtb;
+  return out;
+}
+
 }  // namespace fiberdem

@@ -53,6 +53,18 @@ struct BondEvaluation {
   double dissipation_power = 0.0;  ///< W, >= 0
 };
 
+/// Linearisation of a bond's forces about a pose, for the implicit integrators' Jacobian.
+/// Unknowns in the order (a, b), 6 per end: stiffness columns (dx, dphi), damping columns
+/// (dv, dw), with dphi a world rotation vector applied as q -> exp(dphi) q. Rows in the order
+/// (F_a, T_a, F_b, T_b), world frame. stiffness = -d(F, T)/d(dx, dphi) at the given velocities
+/// (elastic terms and the position dependence of the damping forces), damping =
+/// -d(F, T)/d(v, w). The elastic part of stiffness is symmetric at rest, where it is the Hessian
+/// of U, and not off rest (world rotation increments do not commute); damping is symmetric.
+struct BondLinearisation {
+  Eigen::Matrix<double, 12, 12> stiffness = Eigen::Matrix<double, 12, 12>::Zero();
+  Eigen::Matrix<double, 12, 12> damping = Eigen::Matrix<double, 12, 12>::Zero();
+};
+
 /// Deformation measures (for output and tests): joint gap and relative rotation vector.
 struct BondDeformation {
   Vec3 gap = Vec3::Zero();       ///< d, world, m
@@ -67,6 +79,8 @@ class BeamBond {
   BondEvaluation evaluate(const BondEndPose& a, const BondEndPose& b) const;
   double energy(const BondEndPose& a, const BondEndPose& b) const;
   BondDeformation deformation(const BondEndPose& a, const BondEndPose& b) const;
+  /// Exact derivatives of evaluate() (see BondLinearisation; derivation in beam_bond.cpp).
+  BondLinearisation linearise(const BondEndPose& a, const BondEndPose& b) const;
 
   const BondStiffness& stiffness() const { return k_; }
   const BondDampingCoefficients& damping() const { return c_; }

@@ -39,9 +39,21 @@ double DemSystem::gravity_energy(const State& s) const {
 void DemSystem::implicit_forces(double t, const State& s, Forces& out) const {
   const std::size_t n = body_count();
   out.reset(n);
-  for (const BondLink& link : bonds_) {
-    const BondEvaluation e = link.law.evaluate(end_pose(s, link.body_a, link.fixed_a),
-                                               end_pose(s, link.body_b, link.fixed_b));
+  // Bonds are evaluated in parallel and summed serially in bond order: the same sums, bit for
+  // bit, at every thread count.
+  thread_local std::vector<BondEvaluation> evaluated;
+  evaluated.resize(bonds_.size());
+  BondEvaluation* results = evaluated.data();  // the caller's buffer, not each thread's own
+  const auto bonds = static_cast<std::ptrdiff_t>(bonds_.size());
+#pragma omp parallel for schedule(static) if (bonds > 512)
+  for (std::ptrdiff_t k = 0; k < bonds; ++k) {
+    const BondLink& link = bonds_[k];
+    results[k] = link.law.evaluate(end_pose(s, link.body_a, link.fixed_a),
+                                   end_pose(s, link.body_b, link.fixed_b));
+  }
+  for (std::size_t k = 0; k < bonds_.size(); ++k) {
+    const BondLink& link = bonds_[k];
+    const BondEvaluation& e = evaluated[k];
     if (link.body_a != BondLink::fixed) {
       out.force[link.body_a] += e.force_a;
       out.torque[link.body_a] += e.torque_a;
@@ -73,6 +85,43 @@ void DemSystem::implicit_forces(double t, const State& s, Forces& out) const {
     out.torque[i] += lever.cross(force) + moment;
     out.external_power += force.dot(s.v[i] + s.w[i].cross(lever)) + moment.dot(s.w[i]);
   }
+}
+
+bool DemSystem::implicit_linearisation(double t, const State& s,
+                                       std::vector<LinearisationBlock>& out) const {
+  out.clear();
+  for (const BondLink& link : bonds_) {
+    const BondLinearisation l = link.law.linearise(end_pose(s, link.body_a, link.fixed_a),
+                                                   end_pose(s, link.body_b, link.fixed_b));
+    const int ends[2] = {link.body_a, link.body_b};
+    for (int r = 0; r < 2; ++r)
+      for (int c = 0; c < 2; ++c)
+        if (ends[r] != BondLink::fixed && ends[c] != BondLink::fixed)
+          out.push_back({static_cast<std::size_t>(ends[r]), static_cast<std::size_t>(ends[c]),
+                         l.stiffness.block<6, 6>(6 * r, 6 * c),
+                         l.damping.block<6, 6>(6 * r, 6 * c)});
+  }
+  // Background damping F = -c m v, T = -c I_w w with I_w = R I R^T: dI_w = [dtheta]x I_w -
+  // I_w [dtheta]x, so -dT/dtheta = c (I_w [w]x - [I_w w]x). Gravity is constant.
+  if (global_damping_ > 0.0)
+    for (std::size_t i = 0; i < body_count(); ++i) {
+      const Mat3 iw = world_inertia(s.q[i], inertia_[i].moments);
+      LinearisationBlock b{i, i, Mat6::Zero(), Mat6::Zero()};
+      b.damping.topLeftCorner<3, 3>() = global_damping_ * inertia_[i].mass * Mat3::Identity();
+      b.damping.bottomRightCorner<3, 3>() = global_damping_ * iw;
+      b.stiffness.bottomRightCorner<3, 3>() =
+          global_damping_ * (iw * skew(s.w[i]) - skew(iw * s.w[i]));
+      out.push_back(b);
+    }
+  for (const DeadLoad& load : loads_) {
+    // T = (R r) x f + M: d(R r) = -[R r]x dtheta, so -dT/dtheta = -[f]x [R r]x.
+    const auto i = static_cast<std::size_t>(load.body);
+    const Vec3 lever = s.q[i].normalized() * load.anchor;
+    LinearisationBlock b{i, i, Mat6::Zero(), Mat6::Zero()};
+    b.stiffness.bottomRightCorner<3, 3>() = -skew(load.factor(t) * load.force) * skew(lever);
+    out.push_back(b);
+  }
+  return true;
 }
 
 void DemSystem::explicit_forces(double t, const State& s, Forces& out) const {
@@ -111,7 +160,6 @@ PotentialEnergies DemSystem::potential_energies(double /*t*/, const State& s) co
 namespace {
 
 using Vec6 = Eigen::Matrix<double, 6, 1>;
-using Mat6 = Eigen::Matrix<double, 6, 6>;
 using Mat36 = Eigen::Matrix<double, 3, 6>;
 
 /// Diagonals, in the bond frame (z along the bond axis), of the bond's translational and

@@ -110,6 +110,11 @@ class DemSystem final : public MechanicalSystem {
   void commit_explicit_step(double t, double dt, const State& s) override;
   double explicit_step_limit(const State& s) const override;
   std::vector<std::pair<std::size_t, std::size_t>> implicit_coupling() const override;
+  /// Analytic (BeamBond::linearise for bonds and clamps; background damping, whose torque
+  /// -c I_w(q) w depends on orientation; dead loads, whose lever arm turns with the body).
+  /// Not pre-summed: one block per bond end pair, per damped body and per load.
+  bool implicit_linearisation(double t, const State& s,
+                              std::vector<LinearisationBlock>& out) const override;
   PotentialEnergies potential_energies(double t, const State& s) const override;
   /// Velocity Verlet with damping at the predicted velocity is stable for
   /// h <= 2 / (g + sqrt(g^2 + w^2)); w^2 and g are Gershgorin bounds on lambda_max(M^-1 K) and

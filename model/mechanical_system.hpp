@@ -58,6 +58,16 @@ struct RecoverableEvaluationError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// Linearised implicit forces about a state, in 6x6 blocks per (row body i, column body j):
+/// stiffness K = -d(F_i, T_i)/d(dx_j, dtheta_j) and damping C = -d(F_i, T_i)/d(v_j, w_j),
+/// world frame; dtheta is a world rotation vector applied as q_j -> exp(dtheta) q_j. K is taken
+/// at the state's velocities, so it includes the position dependence of velocity-dependent
+/// forces. Blocks may repeat a (row, col) pair: the consumer sums them.
+struct LinearisationBlock {
+  std::size_t row, col;
+  Mat6 stiffness, damping;
+};
+
 class MechanicalSystem {
  public:
   virtual ~MechanicalSystem() = default;
@@ -90,6 +100,16 @@ class MechanicalSystem {
   /// default tolerances and finite-difference increments that do not depend on the stiffness.
   virtual double length_scale() const = 0;
   virtual double rate_scale() const = 0;
+
+  /// Writes into `out` (cleared by the callee) the exact linearisation of implicit_forces() at
+  /// (t, s), computed from the body orientations q/|q| as implicit_forces() does; motion
+  /// constraints (constrain()) are not applied. Blocks couple only bodies that
+  /// implicit_coupling() pairs, or a body with itself. false: not available (the integrators
+  /// then difference implicit_forces()).
+  virtual bool implicit_linearisation(double /*t*/, const State& /*s*/,
+                                      std::vector<LinearisationBlock>& /*out*/) const {
+    return false;
+  }
 };
 
 }  // namespace fiberdem

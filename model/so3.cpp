@@ -5,13 +5,16 @@
 namespace fiberdem {
 
 Quat quat_exp(const Vec3& phi) {
-  const double angle = phi.norm();
-  if (angle < 1e-6) {
-    // Taylor series; error below 1e-24 at this size.
-    const double a2 = angle * angle;
-    const Vec3 v = phi * (0.5 - a2 / 48.0);
-    return Quat(1.0 - a2 / 8.0, v.x(), v.y(), v.z()).normalized();
+  const double a2 = phi.squaredNorm();
+  if (a2 < 1e-4) {
+    // Taylor series of cos(a/2) and sin(a/2)/a to a^8: the next terms are below 1e-24 (round-off)
+    // for a < 1e-2, the rotation per step of every integrator here. Cheaper than sin and cos.
+    const double c = 1.0 - a2 / 8.0 * (1.0 - a2 / 48.0 * (1.0 - a2 / 120.0 * (1.0 - a2 / 224.0)));
+    const double k = 0.5 * (1.0 - a2 / 24.0 * (1.0 - a2 / 80.0 * (1.0 - a2 / 168.0)));
+    const Vec3 v = phi * k;
+    return Quat(c, v.x(), v.y(), v.z()).normalized();
   }
+  const double angle = std::sqrt(a2);
   const Vec3 v = phi * (std::sin(0.5 * angle) / angle);
   return Quat(std::cos(0.5 * angle), v.x(), v.y(), v.z());
 }
@@ -40,6 +43,37 @@ Mat3 right_jacobian_inverse(const Vec3& theta) {
     c = 1.0 / (t * t) - (1.0 + std::cos(t)) / (2.0 * t * std::sin(t));
   }
   return Mat3::Identity() + 0.5 * k + c * k * k;
+}
+
+Mat3 right_jacobian_inverse_transpose_derivative(const Vec3& theta, const Vec3& m) {
+  const double t = theta.norm(), t2 = t * t;
+  // c(t) as in right_jacobian_inverse, and e = c'(t) / t. The closed form of e cancels (terms
+  // ~ 2 / t^4 against e ~ 1/360) and is 2e-12 off at t = 0.3; below that a Taylor series in t^2
+  // (c = (1 - (t/2) cot(t/2)) / t^2, Bernoulli numbers), truncated at 1e-15 relative.
+  double c, e;
+  if (t < 1e-4) {
+    c = 1.0 / 12.0 + t2 / 720.0;
+  } else {
+    c = 1.0 / t2 - (1.0 + std::cos(t)) / (2.0 * t * std::sin(t));
+  }
+  if (t < 0.3) {
+    // e = sum_k 2 k a_k t^(2k - 2) for c = sum_k a_k t^(2k), k = 1 ... 6
+    static constexpr double series[] = {1.0 / 360.0,          1.0 / 7560.0,
+                                        1.0 / 201600.0,       1.0 / 5987520.0,
+                                        5.284190138687493e-9, 1.6059043836821615e-10};
+    e = 0.0;
+    for (int k = 5; k >= 0; --k) e = e * t2 + series[k];
+  } else {
+    const double sh = std::sin(0.5 * t);  // 1 - cos t = 2 sin^2(t/2), without cancellation
+    e = (-2.0 / (t2 * t) + 1.0 / (4.0 * t * sh * sh) +
+         (1.0 + std::cos(t)) / (2.0 * t2 * std::sin(t))) /
+        t;
+  }
+  const double tm = theta.dot(m);
+  const Vec3 ttm = theta * tm - t2 * m;  // theta x (theta x m)
+  return 0.5 * skew(m) +
+         c * (theta * m.transpose() + tm * Mat3::Identity() - 2.0 * m * theta.transpose()) +
+         e * ttm * theta.transpose();
 }
 
 Quat rotation_from_z(const Vec3& axis) {
