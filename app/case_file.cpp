@@ -1,5 +1,7 @@
 #include "app/case_file.hpp"
 
+#include "integrators/integrator_registry.hpp"
+
 #include <fmt/format.h>
 #include <toml++/toml.h>
 
@@ -286,6 +288,11 @@ class TableReader {
   template <class T>
   std::optional<T> opt_choice(std::string_view key,
                               std::initializer_list<std::pair<std::string_view, T>> options) const {
+    return opt_choice(key, std::vector<std::pair<std::string_view, T>>(options));
+  }
+  template <class T>
+  std::optional<T> opt_choice(std::string_view key,
+                              const std::vector<std::pair<std::string_view, T>>& options) const {
     const auto value = opt_string(key);
     if (!value) return std::nullopt;
     std::vector<std::string> names;
@@ -443,13 +450,16 @@ AbsoluteTolerances read_atol(const TableReader& r) {
   return atol;
 }
 
+/// integrator.method: the registry's names (integrators/integrator_registry.hpp).
+std::vector<std::pair<std::string_view, std::string_view>> method_choices() {
+  std::vector<std::pair<std::string_view, std::string_view>> choices;
+  for (const IntegratorMethod& m : integrator_methods()) choices.emplace_back(m.name, m.name);
+  return choices;
+}
+
 IntegratorSpec read_integrator(const TableReader& r) {
   IntegratorSpec in;
-  in.method =
-      r.opt_choice<std::string_view>(
-           "method",
-           {{"explicit", "explicit"}, {"cvode", "cvode"}, {"ida", "ida"}, {"arkode", "arkode"}})
-          .value_or(in.method);
+  in.method = r.opt_choice<std::string_view>("method", method_choices()).value_or(in.method);
   in.linear_solver =
       r.opt_choice<std::string_view>("linear_solver", {{"klu", "klu"}, {"petsc", "petsc"}})
           .value_or(in.linear_solver);

@@ -1,10 +1,13 @@
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <cmath>
 
 #include "integrators/arkode_integrator.hpp"
 #include "integrators/cvode_integrator.hpp"
 #include "integrators/ida_integrator.hpp"
+#include "integrators/imex_newmark.hpp"
 #include "integrators/integrator.hpp"
+#include "integrators/integrator_registry.hpp"
 #include "integrators/velocity_verlet.hpp"
 
 namespace fiberdem {
@@ -18,17 +21,47 @@ Tolerances resolve_tolerances(const IntegratorSettings& s, const MechanicalSyste
   return t;
 }
 
+const std::vector<IntegratorMethod>& integrator_methods() {
+  static const std::vector<IntegratorMethod> methods{
+      {"imex",
+       "implicit-explicit Newmark: bonds implicit (average acceleration), contacts explicit "
+       "(velocity Verlet), one contact evaluation per step",
+       true, make_imex_integrator},
+      {"explicit", "velocity Verlet on bonds and contacts, step from the stiffest mode", false,
+       [](MechanicalSystem& system, const State& initial, double t0,
+          const IntegratorSettings& settings) -> std::unique_ptr<Integrator> {
+         return std::make_unique<VelocityVerletIntegrator>(system, initial, t0, settings);
+       }},
+      {"cvode", "CVODE BDF (max order 2), contacts in the right-hand side under a step cap", true,
+       make_cvode_integrator},
+      {"ida", "IDA BDF in residual form (max order 2), contacts as in cvode", true,
+       make_ida_integrator},
+      {"arkode", "ARKStep IMEX: contacts explicit (ERK), bonds implicit (DIRK), order 3", true,
+       make_arkode_integrator},
+  };
+  return methods;
+}
+
+const IntegratorMethod* find_integrator_method(std::string_view name) {
+  for (const IntegratorMethod& m : integrator_methods())
+    if (m.name == name) return &m;
+  return nullptr;
+}
+
+std::vector<std::string> integrator_method_names() {
+  std::vector<std::string> names;
+  for (const IntegratorMethod& m : integrator_methods()) names.emplace_back(m.name);
+  return names;
+}
+
 std::unique_ptr<Integrator> make_integrator(const IntegratorSettings& settings,
                                             MechanicalSystem& system, const State& initial,
                                             double t0) {
-  if (settings.method == "explicit")
-    return std::make_unique<VelocityVerletIntegrator>(system, initial, t0, settings);
-  if (settings.method == "cvode") return make_cvode_integrator(system, initial, t0, settings);
-  if (settings.method == "ida") return make_ida_integrator(system, initial, t0, settings);
-  if (settings.method == "arkode") return make_arkode_integrator(system, initial, t0, settings);
-  throw std::invalid_argument(
-      fmt::format("unknown integrator method \"{}\" (expected explicit, cvode, ida or arkode)",
-                  settings.method));
+  if (const IntegratorMethod* m = find_integrator_method(settings.method))
+    return m->make(system, initial, t0, settings);
+  throw std::invalid_argument(fmt::format("unknown integrator method \"{}\" (expected {})",
+                                          settings.method,
+                                          fmt::join(integrator_method_names(), ", ")));
 }
 
 }  // namespace fiberdem

@@ -189,6 +189,13 @@ IntegratorSettings explicit_settings(double dt) {
   return s;
 }
 
+IntegratorSettings imex_settings(double dt) {
+  IntegratorSettings s;
+  s.method = "imex";
+  s.dt = dt;
+  return s;
+}
+
 IntegratorSettings sundials_settings(const std::string& method, double rtol) {
   IntegratorSettings s;
   s.method = method;
@@ -252,6 +259,29 @@ TEST(IntegratorConvergence, ExplicitIsSecondOrder) {
   }
 }
 
+// imex (implicit-explicit Newmark): second order at any step, the stiff chain included at a
+// step 20 times its explicit stability limit, where the soft mode is still resolved.
+TEST(IntegratorConvergence, ImexIsSecondOrderAtAnyStiffness) {
+  struct Case {
+    Problem problem;
+    double dt;
+  };
+  Case cases[] = {{oscillator(0.0), 2e-3},
+                  {oscillator(0.1), 2e-3},
+                  {torque_free(), 2e-3},
+                  {stiff_chain(), 4e-3}};
+  for (Case& c : cases) {
+    const double coarse = run_error(c.problem, imex_settings(c.dt));
+    const double fine = run_error(c.problem, imex_settings(0.5 * c.dt));
+    const double order = std::log2(coarse / fine);
+    std::printf("[imex] %-20s dt %.1e: error %.3e -> %.3e, order %.3f\n", c.problem.name.c_str(),
+                c.dt, coarse, fine, order);
+    EXPECT_GE(order, 1.9) << c.problem.name;
+    EXPECT_LE(order, 2.3) << c.problem.name;
+    EXPECT_LT(fine, 2e-3) << c.problem.name;
+  }
+}
+
 // SUNDIALS methods: the global error follows rtol. From rtol 1e-4 to 1e-6 (atol 1e-12 held
 // fixed) the error must fall by at least min_ratio, and stay below bound * rtol at both.
 // CVODE and IDA run BDF2 (max order 2): the error goes as rtol^(2/3), 21.5x in theory; the
@@ -304,7 +334,7 @@ TEST(IntegratorConvergence, BdfMethodsHonourMaxOrder) {
 // Undamped oscillator over 20 periods: the mechanical energy drifts by less than 1e-3.
 TEST(IntegratorConvergence, EnergyDriftOfUndampedOscillator) {
   const Problem p = oscillator(0.0);
-  std::vector<IntegratorSettings> all = {explicit_settings(1e-3)};
+  std::vector<IntegratorSettings> all = {explicit_settings(1e-3), imex_settings(1e-3)};
   for (const std::string& m : kSundialsMethods) all.push_back(sundials_settings(m, 1e-6));
   const double e0 = mechanical_energy(*p.system, p.initial);
   for (const IntegratorSettings& s : all) {
@@ -325,7 +355,7 @@ TEST(IntegratorConvergence, EnergyDriftOfUndampedOscillator) {
 // Damped oscillator: the dissipated energy in the ledger equals the loss of mechanical energy.
 TEST(IntegratorConvergence, EnergyLedgerOfDampedOscillator) {
   const Problem p = oscillator(0.1);
-  std::vector<IntegratorSettings> all = {explicit_settings(1e-3)};
+  std::vector<IntegratorSettings> all = {explicit_settings(1e-3), imex_settings(1e-3)};
   for (const std::string& m : kSundialsMethods) all.push_back(sundials_settings(m, 1e-6));
   const double e0 = mechanical_energy(*p.system, p.initial);
   for (const IntegratorSettings& s : all) {

@@ -1,0 +1,269 @@
+#include "bond_newton_matrix.hpp"
+
+#include <klu.h>
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace fiberdem {
+
+namespace {
+
+/// Projector onto the motions body b allows (6 x 6: translation, rotation).
+Mat6 motion_projector(const BodyInertia& b) {
+  Mat6 p = Mat6::Zero();
+  const Mat3 axial = b.axis * b.axis.transpose();
+  switch (b.motion) {
+    case Motion::free:
+      p.setIdentity();
+      break;
+    case Motion::along_axis:
+      p.topLeftCorner<3, 3>() = axial;
+      break;
+    case Motion::planar:
+      p.topLeftCorner<3, 3>() = Mat3::Identity() - axial;
+      p.bottomRightCorner<3, 3>() = axial;
+      break;
+    case Motion::fixed:
+      break;
+  }
+  return p;
+}
+
+}  // namespace
+
+struct BondNewtonMatrix::Klu {
+  klu_common common;
+  klu_symbolic* symbolic = nullptr;
+  klu_numeric* numeric = nullptr;
+  Klu() { klu_defaults(&common); }
+  ~Klu() {
+    if (numeric) klu_free_numeric(&numeric, &common);
+    if (symbolic) klu_free_symbolic(&symbolic, &common);
+  }
+};
+
+BondNewtonMatrix::BondNewtonMatrix(const MechanicalSystem& system)
+    : system_(system),
+      bodies_(system.body_count()),
+      length_scale_(system.length_scale()),
+      rate_scale_(system.rate_scale()),
+      klu_(std::make_unique<Klu>()) {
+  neighbours_.assign(bodies_, {});
+  for (std::size_t i = 0; i < bodies_; ++i) neighbours_[i].push_back(i);
+  for (const auto& [a, b] : system.implicit_coupling()) {
+    neighbours_[a].push_back(b);
+    neighbours_[b].push_back(a);
+  }
+  for (auto& n : neighbours_) {
+    std::sort(n.begin(), n.end());
+    n.erase(std::unique(n.begin(), n.end()), n.end());
+  }
+  // Blocks (i, j) for every neighbour i of column body j, stored column by column.
+  neighbour_block_.resize(bodies_);
+  for (std::size_t j = 0; j < bodies_; ++j)
+    for (const std::size_t i : neighbours_[j]) {
+      neighbour_block_[j].push_back(static_cast<int>(blocks_.size()));
+      blocks_.push_back({i, j, Mat6::Zero(), Mat6::Zero()});
+    }
+  // CSC pattern: column 6 j + c holds rows 6 i ... 6 i + 5 of every neighbour i, in order.
+  const std::size_t n = 6 * bodies_;
+  colptr_.assign(n + 1, 0);
+  column_start_.resize(blocks_.size());
+  for (std::size_t j = 0; j < bodies_; ++j)
+    for (int c = 0; c < 6; ++c) {
+      const std::size_t col = 6 * j + c;
+      colptr_[col + 1] = colptr_[col] + static_cast<int>(6 * neighbours_[j].size());
+      for (std::size_t k = 0; k < neighbours_[j].size(); ++k) {
+        column_start_[neighbour_block_[j][k]][c] = colptr_[col] + static_cast<int>(6 * k);
+        for (int r = 0; r < 6; ++r) rowind_.push_back(static_cast<int>(6 * neighbours_[j][k]) + r);
+      }
+    }
+  values_.assign(rowind_.size(), 0.0);
+  // Distance-2 colouring, greedy in body order.
+  colour_.assign(bodies_, -1);
+  std::vector<char> used;
+  for (std::size_t j = 0; j < bodies_; ++j) {
+    used.assign(used.size(), 0);
+    for (const std::size_t i : neighbours_[j])
+      for (const std::size_t k : neighbours_[i])
+        if (colour_[k] >= 0) {
+          if (static_cast<std::size_t>(colour_[k]) >= used.size()) used.resize(colour_[k] + 1, 0);
+          used[colour_[k]] = 1;
+        }
+    int c = 0;
+    while (c < static_cast<int>(used.size()) && used[c]) ++c;
+    colour_[j] = c;
+    colours_ = std::max(colours_, c + 1);
+  }
+  tridiagonal_ = true;
+  for (std::size_t j = 0; j < bodies_; ++j)
+    for (const std::size_t i : neighbours_[j])
+      if (i + 1 < j || i > j + 1) tridiagonal_ = false;
+  s_blocks_.assign(blocks_.size(), Mat6::Zero());
+  if (tridiagonal_) {
+    lower_.assign(bodies_, -1), upper_.assign(bodies_, -1);
+    for (std::size_t i = 1; i < bodies_; ++i) {
+      lower_[i] = block_index(i, i - 1);
+      upper_[i] = block_index(i - 1, i);
+    }
+    pivots_.resize(bodies_);
+    inverses_.resize(bodies_);
+    multipliers_.assign(bodies_, Mat6::Zero());
+    return;
+  }
+  klu_->symbolic = klu_analyze(static_cast<int>(n), colptr_.data(), rowind_.data(), &klu_->common);
+  if (!klu_->symbolic) throw std::runtime_error("imex: KLU symbolic analysis failed");
+}
+
+BondNewtonMatrix::~BondNewtonMatrix() = default;
+
+int BondNewtonMatrix::block_index(std::size_t i, std::size_t j) const {
+  const auto& n = neighbours_[j];
+  const auto it = std::lower_bound(n.begin(), n.end(), i);
+  if (it == n.end() || *it != i) return -1;
+  return neighbour_block_[j][static_cast<std::size_t>(it - n.begin())];
+}
+
+void BondNewtonMatrix::linearise(double t, const State& s) {
+  ++linearisations_;
+  for (Block& b : blocks_) b.stiffness.setZero(), b.damping.setZero();
+  std::vector<LinearisationBlock> analytic;
+  if (system_.implicit_linearisation(t, s, analytic)) {
+    for (const LinearisationBlock& l : analytic) {
+      const int k = block_index(l.row, l.col);
+      if (k < 0) throw std::logic_error("imex: linearisation block outside the bond pattern");
+      blocks_[k].stiffness += l.stiffness;
+      blocks_[k].damping += l.damping;
+    }
+    return;
+  }
+  finite_difference_linearisation(t, s);
+}
+
+void BondNewtonMatrix::finite_difference_linearisation(double t, const State& s) {
+  // Central differences; increments are 1e-6 of the system's length and rate scales, so the
+  // truncation error (1e-12 relative) stays far below the round-off (1e-10).
+  const double length = length_scale_, rate = rate_scale_;
+  const double step[4] = {1e-6 * length, 1e-6, 1e-6 * length * rate, 1e-6 * rate};
+  State trial = s;
+  Forces plus, minus;
+  for (int colour = 0; colour < colours_; ++colour)
+    for (int k = 0; k < 12; ++k) {
+      const int kind = k / 3, axis = k % 3;
+      const double eps = step[kind];
+      const auto perturb = [&](double sign) {
+        for (std::size_t j = 0; j < bodies_; ++j) {
+          if (colour_[j] != colour) continue;
+          const Vec3 d = sign * eps * Vec3::Unit(axis);
+          switch (kind) {
+            case 0:
+              trial.x[j] = s.x[j] + d;
+              break;
+            case 1:
+              trial.q[j] = (quat_exp(d) * s.q[j]).normalized();
+              break;
+            case 2:
+              trial.v[j] = s.v[j] + d;
+              break;
+            default:
+              trial.w[j] = s.w[j] + d;
+              break;
+          }
+        }
+      };
+      perturb(+1.0);
+      system_.implicit_forces(t, trial, plus);
+      perturb(-1.0);
+      system_.implicit_forces(t, trial, minus);
+      force_evaluations_ += 2;
+      for (std::size_t j = 0; j < bodies_; ++j) {
+        if (colour_[j] != colour) continue;
+        trial.x[j] = s.x[j], trial.q[j] = s.q[j], trial.v[j] = s.v[j], trial.w[j] = s.w[j];
+        for (std::size_t m = 0; m < neighbours_[j].size(); ++m) {
+          const std::size_t i = neighbours_[j][m];
+          Block& b = blocks_[neighbour_block_[j][m]];
+          Eigen::Matrix<double, 6, 1> d;
+          d << plus.force[i] - minus.force[i], plus.torque[i] - minus.torque[i];
+          d /= -2.0 * eps;
+          if (kind < 2)
+            b.stiffness.col(3 * kind + axis) = d;
+          else
+            b.damping.col(3 * (kind - 2) + axis) = d;
+        }
+      }
+    }
+}
+
+void BondNewtonMatrix::factorise(const State& s, double c_damping, double c_stiffness) {
+  const auto& inertia = system_.inertia();
+  std::vector<Mat6> projector(bodies_);
+  for (std::size_t i = 0; i < bodies_; ++i) projector[i] = motion_projector(inertia[i]);
+  for (std::size_t k = 0; k < blocks_.size(); ++k) {
+    const Block& b = blocks_[k];
+    Mat6 block =
+        projector[b.row] * (c_damping * b.damping + c_stiffness * b.stiffness) * projector[b.col];
+    if (b.row == b.col) {
+      Mat6 mass = Mat6::Zero();
+      const BodyInertia& in = inertia[b.row];
+      if (in.motion != Motion::fixed) {
+        mass.topLeftCorner<3, 3>() = in.mass * Mat3::Identity();
+        mass.bottomRightCorner<3, 3>() = world_inertia(s.q[b.row], in.moments);
+      }
+      block += projector[b.row] * mass * projector[b.row] + (Mat6::Identity() - projector[b.row]);
+    }
+    s_blocks_[k] = block;
+  }
+  ++factorisations_;
+  if (tridiagonal_) {
+    // Block LU: D'_0 = D_0; W_i = L_i D'_{i-1}^-1, D'_i = D_i - W_i U_{i-1}.
+    for (std::size_t i = 0; i < bodies_; ++i) {
+      Mat6 d = s_blocks_[block_index(i, i)];
+      if (i > 0 && lower_[i] >= 0) {
+        multipliers_[i] = s_blocks_[lower_[i]] * pivots_[i - 1].inverse();
+        if (upper_[i] >= 0) d -= multipliers_[i] * s_blocks_[upper_[i]];
+      } else {
+        multipliers_[i].setZero();
+      }
+      pivots_[i].compute(d);
+      inverses_[i] = pivots_[i].inverse();  // a 6x6 product per solve instead of LU solves
+    }
+    return;
+  }
+  for (std::size_t k = 0; k < blocks_.size(); ++k)
+    for (int c = 0; c < 6; ++c)
+      for (int r = 0; r < 6; ++r) values_[column_start_[k][c] + r] = s_blocks_[k](r, c);
+  klu_common& common = klu_->common;
+  if (klu_->numeric &&
+      klu_refactor(colptr_.data(), rowind_.data(), values_.data(), klu_->symbolic, klu_->numeric,
+                   &common) &&
+      klu_rcond(klu_->symbolic, klu_->numeric, &common) && common.rcond > 1e-14)
+    return;
+  // First factorisation, or the pivots of the last one no longer suit: factorise afresh.
+  if (klu_->numeric) klu_free_numeric(&klu_->numeric, &common);
+  klu_->numeric =
+      klu_factor(colptr_.data(), rowind_.data(), values_.data(), klu_->symbolic, &common);
+  if (!klu_->numeric)
+    throw std::runtime_error("imex: KLU factorisation of the bond Newton matrix failed (status " +
+                             std::to_string(common.status) + ")");
+}
+
+void BondNewtonMatrix::solve(std::vector<double>& b) const {
+  if (tridiagonal_) {
+    using Vec6 = Eigen::Matrix<double, 6, 1>;
+    const auto part = [&](std::size_t i) { return Eigen::Map<Vec6>(b.data() + 6 * i); };
+    for (std::size_t i = 1; i < bodies_; ++i)
+      if (lower_[i] >= 0) part(i) -= multipliers_[i] * part(i - 1);
+    for (std::size_t i = bodies_; i-- > 0;) {
+      Vec6 y = part(i);
+      if (i + 1 < bodies_ && upper_[i + 1] >= 0) y -= s_blocks_[upper_[i + 1]] * part(i + 1);
+      part(i) = inverses_[i] * y;
+    }
+    return;
+  }
+  if (!klu_solve(klu_->symbolic, klu_->numeric, static_cast<int>(6 * bodies_), 1, b.data(),
+                 &klu_->common))
+    throw std::runtime_error("imex: KLU solve failed");
+}
+
+}  // namespace fiberdem

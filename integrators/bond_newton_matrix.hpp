@@ -1,0 +1,91 @@
+#pragma once
+/// The Newton matrix of the imex method's implicit bond solve, over 6 unknowns per body (a
+/// displacement dx and a world rotation vector dtheta, in that order):
+///
+///   S = M + c_damping C + c_stiffness K,   M = blockdiag(m 1, I_w(q)),
+///
+/// with K = -d(F, T)/d(dx, dtheta) and C = -d(F, T)/d(v, w) of the implicit forces (bonds,
+/// loads, background damping), linearised about a state. Bodies that may not move freely are
+/// projected: S_ij -> P_i S_ij P_j + delta_ij (1 - P_i), P the projector onto the motions the body
+/// allows (state.hpp, Motion), so a constrained direction solves to zero.
+///
+/// Structure: the pattern is the 6x6 blocks of every body with itself and with the bodies it is
+/// coupled to (MechanicalSystem::implicit_coupling: the bonds of a fiber), fixed for the run.
+/// - Fibers are chains of consecutive bodies, so when every body couples only to its neighbours
+///   in body order the matrix is block tridiagonal and is factorised by block LU (the Thomas
+///   algorithm on 6x6 blocks, pivoting inside each diagonal block): O(bodies), and 4-5 times
+///   faster to solve than a general sparse LU, which pays on every Newton iteration.
+/// - Any other pattern goes to KLU: its symbolic analysis runs once, later factorisations are
+///   numeric refactorisations.
+///
+/// Linearisation: MechanicalSystem::implicit_linearisation() where the system offers it
+/// (analytic), otherwise central finite differences over a distance-2 colouring of the bodies
+/// (bodies of one colour share no neighbour, so all are perturbed at once: 24 evaluations of the
+/// implicit forces per colour, three colours for chains).
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include <Eigen/LU>
+
+#include "model/mechanical_system.hpp"
+
+namespace fiberdem {
+
+class BondNewtonMatrix {
+ public:
+  explicit BondNewtonMatrix(const MechanicalSystem& system);
+  ~BondNewtonMatrix();
+  BondNewtonMatrix(const BondNewtonMatrix&) = delete;
+  BondNewtonMatrix& operator=(const BondNewtonMatrix&) = delete;
+
+  /// Recomputes K and C about (t, s).
+  void linearise(double t, const State& s);
+  /// Forms S with the last K and C and the masses at orientation s.q, and factorises it.
+  /// Throws std::runtime_error when KLU fails (a singular matrix).
+  void factorise(const State& s, double c_damping, double c_stiffness);
+  /// Solves S x = b in place; b has 6 entries per body.
+  void solve(std::vector<double>& b) const;
+
+  std::int64_t linearisations() const { return linearisations_; }
+  std::int64_t factorisations() const { return factorisations_; }
+  std::int64_t force_evaluations() const { return force_evaluations_; }
+
+ private:
+  struct Klu;
+  void finite_difference_linearisation(double t, const State& s);
+  /// Index of block (row body i, column body j) in blocks_, or -1.
+  int block_index(std::size_t i, std::size_t j) const;
+
+  const MechanicalSystem& system_;
+  std::size_t bodies_;
+  double length_scale_, rate_scale_;  ///< of the system, for the difference increments
+  /// Sorted neighbour lists (self included) and the block of each (body, neighbour) entry.
+  std::vector<std::vector<std::size_t>> neighbours_;
+  std::vector<std::vector<int>> neighbour_block_;
+  struct Block {
+    std::size_t row, col;
+    Eigen::Matrix<double, 6, 6> stiffness, damping;
+  };
+  std::vector<Block> blocks_;
+  std::vector<int> colour_;
+  int colours_ = 0;
+  // CSC pattern of S (6N x 6N) and, for each block, the value position of its (0, 0) entry per
+  // column: value index of (6 row + r, 6 col + c) = column_start_[block][c] + r.
+  std::vector<int> colptr_, rowind_;
+  std::vector<double> values_;
+  std::vector<std::array<int, 6>> column_start_;
+  std::unique_ptr<Klu> klu_;  ///< general patterns only
+  /// Block tridiagonal path: S blocks by body, the factors D'_i (LU) and W_i = L_i D'_{i-1}^-1.
+  bool tridiagonal_ = false;
+  std::vector<Mat6> s_blocks_;
+  std::vector<int> lower_, upper_;  ///< block index of (i, i-1) and (i-1, i), -1: none
+  std::vector<Eigen::PartialPivLU<Mat6>> pivots_;
+  std::vector<Mat6> inverses_;  ///< D'_i^-1
+  std::vector<Mat6> multipliers_;
+  std::int64_t linearisations_ = 0, factorisations_ = 0, force_evaluations_ = 0;
+};
+
+}  // namespace fiberdem

@@ -1,0 +1,392 @@
+#include "imex_newmark.hpp"
+
+#include <fmt/format.h>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "integrators/bond_newton_matrix.hpp"
+#include "integrators/dense_output.hpp"
+
+namespace fiberdem {
+
+namespace {
+
+constexpr double inf = std::numeric_limits<double>::infinity();
+
+/// A factorised step is kept while the allowed step stays within [it, it / (1 - hysteresis)]:
+/// the contact limit moves a little every step, and a refactorisation for each move would cost
+/// more than the slightly shorter step.
+constexpr double step_hysteresis = 0.2;
+constexpr int max_newton_iterations = 8;
+constexpr int max_step_halvings = 6;
+
+/// Angular acceleration I_w^-1 t through the body frame (diagonal inertia); zero for bodies
+/// that do not turn, the axis component for planar ones.
+Vec3 angular(const BodyInertia& in, const Mat3& r, const Vec3& t) {
+  if (in.motion == Motion::fixed || in.motion == Motion::along_axis) return Vec3::Zero();
+  Vec3 a = r * (r.transpose() * t).cwiseQuotient(in.moments);
+  if (in.motion == Motion::planar) a = a.dot(in.axis) * in.axis;
+  return a;
+}
+
+Vec3 momentum(const BodyInertia& in, const Mat3& r, const Vec3& w) {
+  if (in.motion == Motion::fixed || in.motion == Motion::along_axis) return Vec3::Zero();
+  return r * in.moments.cwiseProduct(r.transpose() * w);
+}
+
+class ImexNewmarkIntegrator final : public Integrator {
+ public:
+  ImexNewmarkIntegrator(MechanicalSystem& system, const State& initial, double t0,
+                        const IntegratorSettings& settings)
+      : system_(system),
+        settings_(settings),
+        newton_(system),
+        state_(initial),
+        previous_(initial),
+        output_(initial),
+        t_(t0),
+        t_previous_(t0),
+        t_output_(t0) {
+    if (settings.linear_solver != "klu")
+      throw std::invalid_argument(
+          fmt::format("integrator.linear_solver = \"{}\" is not available for imex; use \"klu\"",
+                      settings.linear_solver));
+    cap_ = settings.dt ? *settings.dt : settings.max_step.value_or(inf);
+    if (!std::isfinite(cap_)) cap_ = 100.0 * system.critical_steps().bond;
+    const std::size_t n = system.body_count();
+    forces_at(t0, state_, bond_, contact_);
+    power_dissipated_ = bond_.dissipation_power + contact_.dissipation_power;
+    power_external_ = bond_.external_power + contact_.external_power;
+    trial_rotation_.assign(n, Mat3::Identity());
+    dx_.resize(n), dtheta_.resize(n), v_base_.resize(n), l_base_.resize(n), l_.resize(n);
+    u_.resize(6 * n), delta_.resize(6 * n);
+    length_ = system.length_scale();
+    newton_floor_ = 1e-12 * length_;
+  }
+
+  std::string name() const override { return "imex"; }
+  double time() const override { return t_output_; }
+  const State& state() const override { return output_; }
+  double dissipated_energy() const override { return dissipated_output_; }
+  double external_work() const override { return work_output_; }
+
+  SolverStats stats() const override {
+    SolverStats s = stats_;
+    s.jacobian_evaluations = newton_.linearisations();
+    s.linear_setups = newton_.factorisations();
+    s.rhs_evaluations = stats_.rhs_evaluations + newton_.force_evaluations();
+    s.current_order = 2;
+    return s;
+  }
+
+  void advance_to(double t_out) override {
+    while (t_ < t_out) {
+      double cap = cap_;
+      if (system_.has_explicit_forces()) {
+        const double limit = system_.explicit_step_limit(state_);
+        if (limit < cap) {
+          cap = limit;
+          ++stats_.stability_limited_steps;
+        }
+      }
+      if (!std::isfinite(cap)) cap = t_out - t_;  // nothing to resolve before the output
+      // Within round-off of the output: landed (a whole extra step would only add round-off).
+      if (t_out - t_ <= 1e-9 * cap) {
+        t_previous_ = t_ = t_out;
+        break;
+      }
+      accelerations(acceleration_previous_);
+      step(choose_step(cap));
+    }
+    // Dense output: the sample at t_out lies in the last step [t_previous_, t_].
+    if (t_out >= t_) {
+      output_ = state_;
+      t_output_ = t_;
+      dissipated_output_ = dissipated_, work_output_ = external_work_;
+      return;
+    }
+    accelerations(acceleration_);
+    interpolate_state(previous_, state_, acceleration_previous_, acceleration_, t_previous_, t_,
+                      t_out, output_);
+    const double s = (t_out - t_previous_) / (t_ - t_previous_);
+    dissipated_output_ = dissipated_previous_ + s * (dissipated_ - dissipated_previous_);
+    work_output_ = work_previous_ + s * (external_work_ - work_previous_);
+    t_output_ = t_out;
+  }
+
+ private:
+  /// Bond (implicit) and contact (explicit) forces at (t, s), projected onto the allowed motions.
+  void forces_at(double t, const State& s, Forces& bond, Forces& contact) {
+    system_.implicit_forces(t, s, bond);
+    contact.reset(s.size());
+    if (system_.has_explicit_forces()) system_.explicit_forces(t, s, contact);
+    stats_.rhs_evaluations += 1;
+    const auto& inertia = system_.inertia();
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      constrain(inertia[i], bond.force[i], bond.torque[i]);
+      constrain(inertia[i], contact.force[i], contact.torque[i]);
+    }
+  }
+
+  /// Linear accelerations at state_ (for the dense output).
+  void accelerations(std::vector<Vec3>& a) const {
+    const auto& inertia = system_.inertia();
+    a.resize(state_.size());
+    for (std::size_t i = 0; i < state_.size(); ++i)
+      a[i] = inertia[i].motion == Motion::fixed
+                 ? Vec3::Zero()
+                 : Vec3((bond_.force[i] + contact_.force[i]) / inertia[i].mass);
+  }
+
+  /// The step to take under `cap`: the factorised one while it is within the hysteresis band.
+  double choose_step(double cap) const {
+    if (h_factorised_ > 0.0 && h_factorised_ <= cap &&
+        h_factorised_ >= (1.0 - step_hysteresis) * cap)
+      return h_factorised_;
+    return h_factorised_ > cap ? (1.0 - 0.5 * step_hysteresis) * cap : cap;
+  }
+
+  void step(double h) {
+    for (int halving = 0;; ++halving) {
+      std::string failure;
+      try {
+        if (try_step(h)) return;
+        failure = "the implicit bond solve did not converge";
+      } catch (const RecoverableEvaluationError& e) {
+        failure = e.what();
+      }
+      ++stats_.failed_steps;
+      if (halving == max_step_halvings)
+        throw IntegrationError(
+            fmt::format("imex: {} at t = {:.9g} s, even at step {:.3g} s ({} halvings)", failure,
+                        t_, h, max_step_halvings),
+            t_);
+      h *= 0.5;
+    }
+  }
+
+  /// Builds the trial state of corrections u_ (see the header) into trial_.
+  void trial_state(double h) {
+    const auto& inertia = system_.inertia();
+    const std::size_t n = state_.size();
+#pragma omp parallel for schedule(static) if (n > 512)
+    for (std::size_t i = 0; i < n; ++i) {
+      const BodyInertia& in = inertia[i];
+      const Vec3 ux(u_[6 * i], u_[6 * i + 1], u_[6 * i + 2]);
+      const Vec3 ut(u_[6 * i + 3], u_[6 * i + 4], u_[6 * i + 5]);
+      trial_.x[i] = state_.x[i] + dx_[i] + ux;
+      trial_.v[i] = v_base_[i] + (2.0 / h) * ux;
+      if (in.motion == Motion::fixed || in.motion == Motion::along_axis) {
+        trial_.q[i] = state_.q[i];
+        trial_.w[i] = state_.w[i];
+        continue;
+      }
+      trial_.q[i] = (quat_exp(dtheta_[i] + ut) * state_.q[i]).normalized();
+      trial_rotation_[i] = trial_.q[i].toRotationMatrix();
+      trial_.w[i] = angular(in, trial_rotation_[i], l_base_[i]) + (2.0 / h) * ut;
+    }
+  }
+
+  bool try_step(double h) {
+    const auto& inertia = system_.inertia();
+    const std::size_t n = state_.size();
+    const double h2 = 0.25 * h * h;
+    trial_ = state_;
+    // Predictor: everything explicit, the bond acceleration at n+1 taken as the one at n.
+#pragma omp parallel for schedule(static) if (n > 512)
+    for (std::size_t i = 0; i < n; ++i) {
+      const BodyInertia& in = inertia[i];
+      const Mat3 r = state_.q[i].toRotationMatrix();
+      l_[i] = momentum(in, r, state_.w[i]);
+      const Vec3 ab = in.motion == Motion::fixed ? Vec3::Zero() : Vec3(bond_.force[i] / in.mass);
+      const Vec3 ac = in.motion == Motion::fixed ? Vec3::Zero() : Vec3(contact_.force[i] / in.mass);
+      const Vec3 alb = angular(in, r, bond_.torque[i]);
+      const Vec3 alc = angular(in, r, contact_.torque[i] - state_.w[i].cross(l_[i]));
+      dx_[i] = h * state_.v[i] + 0.5 * h * h * ac + h2 * ab;
+      dtheta_[i] = h * state_.w[i] + 0.5 * h * h * alc + h2 * alb;
+      v_base_[i] = state_.v[i] + 0.5 * h * ab + h * ac;
+      l_base_[i] = l_[i] + 0.5 * h * bond_.torque[i] + h * contact_.torque[i];
+      for (int k = 0; k < 3; ++k) u_[6 * i + k] = h2 * ab[k], u_[6 * i + 3 + k] = h2 * alb[k];
+      if (in.motion == Motion::fixed) dx_[i].setZero(), dtheta_[i].setZero(), v_base_[i].setZero();
+    }
+    if (need_linearisation_ || h != h_factorised_) {
+      if (need_linearisation_ || !linearised_) {
+        trial_state(h);
+        newton_.linearise(t_ + h, trial_);
+        rate_ = 1.0;
+        linearised_ = true;
+        need_linearisation_ = false;
+        fresh_ = true;
+      }
+      newton_.factorise(state_, 0.5 * h, h2);
+      h_factorised_ = h;
+    }
+    const double length = length_;
+    bool converged = false;
+    for (int attempt = 0; attempt < 2 && !converged; ++attempt) {
+      double previous_norm = inf;
+      for (int it = 0; it < max_newton_iterations; ++it) {
+        trial_state(h);
+        system_.implicit_forces(t_ + h, trial_, trial_bond_);
+        ++stats_.rhs_evaluations;
+        ++stats_.newton_iterations;
+        double largest = 0.0;
+        std::ptrdiff_t non_finite = -1;
+#pragma omp parallel for schedule(static) reduction(max : largest, non_finite) if (n > 512)
+        for (std::size_t i = 0; i < n; ++i) {
+          const BodyInertia& in = inertia[i];
+          Vec3 f = trial_bond_.force[i], t = trial_bond_.torque[i];
+          if (!f.allFinite() || !t.allFinite()) non_finite = static_cast<std::ptrdiff_t>(i);
+          constrain(in, f, t);
+          trial_bond_.force[i] = f, trial_bond_.torque[i] = t;
+          const Vec3 ux(u_[6 * i], u_[6 * i + 1], u_[6 * i + 2]);
+          const Vec3 ut(u_[6 * i + 3], u_[6 * i + 4], u_[6 * i + 5]);
+          Vec3 rx = Vec3::Zero(), rt = Vec3::Zero();
+          if (in.motion != Motion::fixed) {
+            rx = in.mass * ux - h2 * f;
+            rt = momentum(in, trial_rotation_[i], ut) - h2 * t;
+          }
+          constrain(in, rx, rt);
+          for (int k = 0; k < 3; ++k) delta_[6 * i + k] = -rx[k], delta_[6 * i + 3 + k] = -rt[k];
+          largest = std::max(
+              {largest, ux.lpNorm<Eigen::Infinity>(), length * ut.lpNorm<Eigen::Infinity>()});
+        }
+        if (non_finite >= 0)
+          throw RecoverableEvaluationError(
+              fmt::format("non-finite bond force on body {}", non_finite));
+        newton_.solve(delta_);
+        double norm = 0.0;
+#pragma omp parallel for schedule(static) reduction(max : norm) if (n > 512)
+        for (std::size_t i = 0; i < n; ++i)
+          for (int k = 0; k < 6; ++k) {
+            u_[6 * i + k] += delta_[6 * i + k];
+            norm = std::max(norm, std::abs(delta_[6 * i + k]) * (k < 3 ? 1.0 : length));
+          }
+        // Convergence rate of the modified Newton iteration, kept across steps (as CVODE's
+        // crate): the error left after a correction is about rate * |correction|.
+        if (it > 0) rate_ = std::max(0.3 * rate_, norm / previous_norm);
+        // Converged: the error left is below rtol of the largest correction (the bond
+        // acceleration to rtol), or below round-off of the positions.
+        if (norm * std::min(1.0, rate_) <= settings_.rtol * largest + newton_floor_) {
+          converged = true;
+          if (it >= 3) need_linearisation_ = true;  // slow: relinearise before the next step
+          break;
+        }
+        if (!std::isfinite(norm) || (it > 1 && norm > previous_norm)) break;  // diverging
+        previous_norm = norm;
+      }
+      if (converged) break;
+      ++stats_.newton_failures;
+      if (fresh_) return false;  // a fresh linearisation did not help: shorten the step
+      // Relinearise about the present iterate and try again from the predictor.
+      trial_state(h);
+      newton_.linearise(t_ + h, trial_);
+      newton_.factorise(state_, 0.5 * h, h2);
+      rate_ = 1.0;
+      fresh_ = true;
+      for (std::size_t i = 0; i < n; ++i) {
+        const BodyInertia& in = inertia[i];
+        const Mat3 r = state_.q[i].toRotationMatrix();
+        const Vec3 ab = in.motion == Motion::fixed ? Vec3::Zero() : Vec3(bond_.force[i] / in.mass);
+        const Vec3 alb = angular(in, r, bond_.torque[i]);
+        for (int k = 0; k < 3; ++k) u_[6 * i + k] = h2 * ab[k], u_[6 * i + 3 + k] = h2 * alb[k];
+      }
+    }
+    if (!converged) return false;
+    fresh_ = false;
+    // Accepted implicit part: bond forces at n+1 from the corrections (Newmark-consistent),
+    // then the explicit contacts at the new positions and predicted velocities.
+    trial_state(h);
+#pragma omp parallel for schedule(static) if (n > 512)
+    for (std::size_t i = 0; i < n; ++i) {
+      const BodyInertia& in = inertia[i];
+      if (in.motion == Motion::fixed) {
+        trial_bond_.force[i].setZero(), trial_bond_.torque[i].setZero();
+        continue;
+      }
+      const Vec3 ux(u_[6 * i], u_[6 * i + 1], u_[6 * i + 2]);
+      const Vec3 ut(u_[6 * i + 3], u_[6 * i + 4], u_[6 * i + 5]);
+      trial_bond_.force[i] = in.mass * ux / h2;
+      trial_bond_.torque[i] = momentum(in, trial_rotation_[i], ut) / h2;
+    }
+    trial_contact_.reset(n);
+    if (system_.has_explicit_forces()) system_.explicit_forces(t_ + h, trial_, trial_contact_);
+    ++stats_.rhs_evaluations;
+    std::ptrdiff_t non_finite = -1;
+#pragma omp parallel for schedule(static) reduction(max : non_finite) if (n > 512)
+    for (std::size_t i = 0; i < n; ++i) {
+      const BodyInertia& in = inertia[i];
+      constrain(in, trial_contact_.force[i], trial_contact_.torque[i]);
+      if (!trial_contact_.force[i].allFinite() || !trial_contact_.torque[i].allFinite())
+        non_finite = static_cast<std::ptrdiff_t>(i);
+      if (in.motion == Motion::fixed) continue;
+      trial_.v[i] += 0.5 * h * (trial_contact_.force[i] - contact_.force[i]) / in.mass;
+      if (in.motion == Motion::along_axis) continue;
+      const Vec3 ut(u_[6 * i + 3], u_[6 * i + 4], u_[6 * i + 5]);
+      const Mat3& r = trial_rotation_[i];
+      const Vec3 l = l_base_[i] + 0.5 * h * (trial_contact_.torque[i] - contact_.torque[i]) +
+                     (2.0 / h) * momentum(in, r, ut);
+      trial_.w[i] = angular(in, r, l);
+    }
+    if (non_finite >= 0)
+      throw RecoverableEvaluationError(
+          fmt::format("non-finite contact force on body {}", non_finite));
+    // Accept.
+    const double dissipation = trial_bond_.dissipation_power + trial_contact_.dissipation_power;
+    const double external = trial_bond_.external_power + trial_contact_.external_power;
+    previous_ = state_;
+    t_previous_ = t_;
+    dissipated_previous_ = dissipated_;
+    work_previous_ = external_work_;
+    dissipated_ += 0.5 * h * (power_dissipated_ + dissipation);
+    external_work_ += 0.5 * h * (power_external_ + external);
+    power_dissipated_ = dissipation;
+    power_external_ = external;
+    // The Newmark bond forces carry no power bookkeeping: keep the evaluated ones' (last
+    // iterate, within the Newton tolerance).
+    std::swap(state_, trial_);
+    std::swap(bond_, trial_bond_);
+    std::swap(contact_, trial_contact_);
+    t_ += h;
+    if (system_.has_explicit_forces()) system_.commit_explicit_step(t_, h, state_);
+    ++stats_.steps;
+    ++stats_.explicit_substeps;
+    stats_.last_step = h;
+    stats_.min_step = stats_.min_step > 0.0 ? std::min(stats_.min_step, h) : h;
+    stats_.max_step = std::max(stats_.max_step, h);
+    return true;
+  }
+
+  MechanicalSystem& system_;
+  IntegratorSettings settings_;
+  BondNewtonMatrix newton_;
+  State state_, previous_, output_, trial_;
+  double t_, t_previous_, t_output_;
+  Forces bond_, contact_, trial_bond_, trial_contact_;
+  std::vector<Vec3> dx_, dtheta_, v_base_, l_base_, l_;
+  std::vector<Mat3> trial_rotation_;                        ///< rotation matrices of trial_.q
+  std::vector<Vec3> acceleration_previous_, acceleration_;  ///< at previous_ and state_
+  std::vector<double> u_, delta_;
+  double cap_ = inf;
+  double h_factorised_ = 0.0;
+  bool linearised_ = false, need_linearisation_ = false, fresh_ = false;
+  double rate_ = 1.0;    ///< estimated convergence rate of the Newton iteration
+  double length_ = 1.0;  ///< m, system length scale (weights rotations in the Newton test)
+  double newton_floor_ = 0.0;
+  double dissipated_ = 0.0, external_work_ = 0.0;
+  double dissipated_previous_ = 0.0, work_previous_ = 0.0;
+  double dissipated_output_ = 0.0, work_output_ = 0.0;
+  double power_dissipated_ = 0.0, power_external_ = 0.0;
+  SolverStats stats_;
+};
+
+}  // namespace
+
+std::unique_ptr<Integrator> make_imex_integrator(MechanicalSystem& system, const State& initial,
+                                                 double t0, const IntegratorSettings& settings) {
+  return std::make_unique<ImexNewmarkIntegrator>(system, initial, t0, settings);
+}
+
+}  // namespace fiberdem
