@@ -83,10 +83,11 @@ double quaternion_drift(const State& s) {
 double tolerance_energy(const State& s, const DemSystem& sys, const Tolerances& tol, double rtol) {
   const std::vector<BodyInertia>& inertia = sys.inertia();
   std::vector<double> rate(s.size(), 0.0);
-  if (rtol > 0.0)
-    for (const FiberRecord& f : sys.fibers())
-      for (int e = 0; e < f.elements; ++e)
-        rate[static_cast<std::size_t>(f.first_body + e)] = rtol * sys.rate_scale();
+  // rate_scale() is a Gershgorin bound over every bond: once per sample, not once per element.
+  const double fiber_rate = rtol > 0.0 ? rtol * sys.rate_scale() : 0.0;
+  for (const FiberRecord& f : sys.fibers())
+    for (int e = 0; e < f.elements; ++e)
+      rate[static_cast<std::size_t>(f.first_body + e)] = fiber_rate;
   double e = 0.0;
   for (std::size_t b = 0; b < s.size(); ++b) {
     const BodyInertia& in = inertia[b];

@@ -1,5 +1,7 @@
 #include "velocity_verlet.hpp"
 
+#include "integrators/dense_output.hpp"
+
 #include <fmt/format.h>
 #include <algorithm>
 #include <cmath>
@@ -10,7 +12,14 @@ namespace fiberdem {
 
 VelocityVerletIntegrator::VelocityVerletIntegrator(MechanicalSystem& system, const State& initial,
                                                    double t0, const IntegratorSettings& settings)
-    : system_(system), state_(initial), trial_(initial), t_(t0) {
+    : system_(system),
+      state_(initial),
+      trial_(initial),
+      previous_(initial),
+      output_(initial),
+      t_(t0),
+      t_previous_(t0),
+      t_output_(t0) {
   const double critical = system.critical_steps().min();
   if (settings.dt && *settings.dt > critical)
     throw std::invalid_argument(fmt::format(
@@ -43,32 +52,53 @@ void VelocityVerletIntegrator::evaluate(double t, const State& s, Forces& out) {
           fmt::format("explicit: non-finite force on body {} at t = {:.9g} s", i, t), t);
 }
 
+namespace {
+
+/// I_w^-1 l through the body frame, where the inertia is diagonal: no world tensor, no solve.
+Vec3 angular_velocity(const Mat3& r, const Vec3& moments, const Vec3& l) {
+  return r * (r.transpose() * l).cwiseQuotient(moments);
+}
+
+}  // namespace
+
 void VelocityVerletIntegrator::step(double h) {
   const auto& inertia = system_.inertia();
-  const std::size_t n = state_.size();
-  for (std::size_t i = 0; i < n; ++i) {
+  const auto n = static_cast<std::ptrdiff_t>(state_.size());
+  // Bodies are independent within each half of the step: parallel, and bit for bit the serial
+  // result whatever the thread count.
+#pragma omp parallel for schedule(static) if (n > 512)
+  for (std::ptrdiff_t i = 0; i < n; ++i) {
     const double m = inertia[i].mass;
     const Vec3 v_half = state_.v[i] + 0.5 * h * forces_.force[i] / m;
-    const Mat3 iw = world_inertia(state_.q[i], inertia[i].moments);
-    momentum_half_[i] = iw * state_.w[i] + 0.5 * h * forces_.torque[i];
-    // The drift needs w at mid-step, I_w(q_mid)^-1 L_half: w from I_w(q_n) alone makes the
-    // orientation first order for any body with unequal moments. One predictor step for q_mid.
-    Vec3 w_half = iw.ldlt().solve(momentum_half_[i]);
-    const Quat q_mid = (quat_exp(0.5 * h * w_half) * state_.q[i]).normalized();
-    w_half = world_inertia(q_mid, inertia[i].moments).ldlt().solve(momentum_half_[i]);
+    const Vec3& moments = inertia[i].moments;
+    const Mat3 r = state_.q[i].toRotationMatrix();
+    momentum_half_[i] =
+        r * moments.cwiseProduct(r.transpose() * state_.w[i]) + 0.5 * h * forces_.torque[i];
     trial_.x[i] = state_.x[i] + h * v_half;
-    trial_.q[i] = (quat_exp(h * w_half) * state_.q[i]).normalized();
     // predicted end-of-step velocities for the velocity-dependent forces
     trial_.v[i] = v_half + 0.5 * h * forces_.force[i] / m;
-    const Mat3 iw_new = world_inertia(trial_.q[i], inertia[i].moments);
-    trial_.w[i] = iw_new.ldlt().solve(momentum_half_[i] + 0.5 * h * forces_.torque[i]);
     velocity_half_[i] = v_half;  // kept for the second kick
+    if (inertia[i].motion == Motion::fixed || inertia[i].motion == Motion::along_axis) {
+      trial_.q[i] = state_.q[i];
+      trial_.w[i] = state_.w[i];
+      continue;
+    }
+    // The drift needs w at mid-step, I_w(q_mid)^-1 L_half: w from I_w(q_n) alone makes the
+    // orientation first order for any body with unequal moments. One predictor step for q_mid.
+    Vec3 w_half = angular_velocity(r, moments, momentum_half_[i]);
+    const Quat q_mid = (quat_exp(0.5 * h * w_half) * state_.q[i]).normalized();
+    w_half = angular_velocity(q_mid.toRotationMatrix(), moments, momentum_half_[i]);
+    trial_.q[i] = (quat_exp(h * w_half) * state_.q[i]).normalized();
+    trial_.w[i] = angular_velocity(trial_.q[i].toRotationMatrix(), moments,
+                                   momentum_half_[i] + 0.5 * h * forces_.torque[i]);
   }
   evaluate(t_ + h, trial_, new_forces_);
-  for (std::size_t i = 0; i < n; ++i) {
+#pragma omp parallel for schedule(static) if (n > 512)
+  for (std::ptrdiff_t i = 0; i < n; ++i) {
     trial_.v[i] = velocity_half_[i] + 0.5 * h * new_forces_.force[i] / inertia[i].mass;
-    const Mat3 iw_new = world_inertia(trial_.q[i], inertia[i].moments);
-    trial_.w[i] = iw_new.ldlt().solve(momentum_half_[i] + 0.5 * h * new_forces_.torque[i]);
+    if (inertia[i].motion == Motion::fixed || inertia[i].motion == Motion::along_axis) continue;
+    trial_.w[i] = angular_velocity(trial_.q[i].toRotationMatrix(), inertia[i].moments,
+                                   momentum_half_[i] + 0.5 * h * new_forces_.torque[i]);
   }
   dissipated_ += 0.5 * h * (forces_.dissipation_power + new_forces_.dissipation_power);
   external_work_ += 0.5 * h * (forces_.external_power + new_forces_.external_power);
@@ -83,6 +113,7 @@ void VelocityVerletIntegrator::step(double h) {
 }
 
 void VelocityVerletIntegrator::advance_to(double t_out) {
+  if (!(t_out > t_output_)) return;
   while (t_ < t_out) {
     double h = dt_;
     if (system_.has_explicit_forces()) {
@@ -92,12 +123,36 @@ void VelocityVerletIntegrator::advance_to(double t_out) {
         ++stats_.stability_limited_steps;
       }
     }
-    const double remaining = t_out - t_;
-    const double steps = std::isfinite(h) ? std::ceil(remaining / h * (1.0 - 1e-12)) : 1.0;
-    h = remaining / std::max(steps, 1.0);
+    if (!std::isfinite(h)) h = t_out - t_;  // nothing to resolve before the output
+    // Within round-off of the output: landed (a whole extra step would only add round-off).
+    if (t_out - t_ <= 1e-9 * h) {
+      t_previous_ = t_ = t_out;
+      break;
+    }
+    previous_ = state_;
+    t_previous_ = t_;
+    dissipated_previous_ = dissipated_, work_previous_ = external_work_;
+    const auto& inertia = system_.inertia();
+    acceleration_previous_.resize(state_.size());
+    for (std::size_t i = 0; i < state_.size(); ++i)
+      acceleration_previous_[i] = forces_.force[i] / inertia[i].mass;
     step(h);
-    if (steps <= 1.0) t_ = t_out;  // land exactly, despite round-off
   }
+  // Dense output (dense_output.hpp): the sample at t_out lies in the last step.
+  const double s = t_ > t_previous_ ? (t_out - t_previous_) / (t_ - t_previous_) : 1.0;
+  if (t_out >= t_) {
+    output_ = state_;
+  } else {
+    const auto& inertia = system_.inertia();
+    acceleration_.resize(state_.size());
+    for (std::size_t i = 0; i < state_.size(); ++i)
+      acceleration_[i] = forces_.force[i] / inertia[i].mass;
+    interpolate_state(previous_, state_, acceleration_previous_, acceleration_, t_previous_, t_,
+                      t_out, output_);
+  }
+  dissipated_output_ = dissipated_previous_ + s * (dissipated_ - dissipated_previous_);
+  work_output_ = work_previous_ + s * (external_work_ - work_previous_);
+  t_output_ = t_out;
 }
 
 }  // namespace fiberdem

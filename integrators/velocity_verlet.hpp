@@ -12,8 +12,9 @@
 /// (MechanicalSystem::critical_steps().min(), which accounts for damping evaluated at the
 /// predicted velocity); a user `dt` above that stable step is rejected with
 /// std::invalid_argument before anything runs. When contacts are present each step is also
-/// capped by the system's explicit_step_limit(). Output times are hit exactly by splitting the
-/// remaining interval into equal steps.
+/// capped by the system's explicit_step_limit(). Outputs never shorten a step: the sample at an
+/// output time is interpolated within the step that passes it (dense_output.hpp), and time(),
+/// state() and the energy ledger describe that sample.
 
 #include "integrators/integrator.hpp"
 
@@ -25,12 +26,12 @@ class VelocityVerletIntegrator final : public Integrator {
                            const IntegratorSettings& settings);
 
   void advance_to(double t_out) override;
-  double time() const override { return t_; }
-  const State& state() const override { return state_; }
+  double time() const override { return t_output_; }
+  const State& state() const override { return output_; }
   SolverStats stats() const override { return stats_; }
   std::string name() const override { return "explicit"; }
-  double dissipated_energy() const override { return dissipated_; }
-  double external_work() const override { return external_work_; }
+  double dissipated_energy() const override { return dissipated_output_; }
+  double external_work() const override { return work_output_; }
 
   double step_size() const { return dt_; }
 
@@ -40,10 +41,14 @@ class VelocityVerletIntegrator final : public Integrator {
 
   MechanicalSystem& system_;
   State state_, trial_;
+  State previous_, output_;  ///< the last step's start, and the sample at t_output_
+  std::vector<Vec3> acceleration_previous_, acceleration_;  ///< F/m at previous_ and state_
   Forces forces_, new_forces_;
   std::vector<Vec3> momentum_half_, velocity_half_;
-  double t_;
+  double t_, t_previous_, t_output_;
   double dt_;
+  double dissipated_previous_ = 0.0, work_previous_ = 0.0;
+  double dissipated_output_ = 0.0, work_output_ = 0.0;
   SolverStats stats_;
   double dissipated_ = 0.0, external_work_ = 0.0;
 };

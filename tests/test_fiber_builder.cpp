@@ -298,7 +298,8 @@ TEST(FiberBuilder, GravityOnAFreeFiberCausesNoRotation) {
   const State& s0 = sys.initial_state();
   const double length = (g.end - g.start).norm();
   for (std::size_t i = 0; i < s.size(); ++i) {
-    EXPECT_LT(s.w[i].norm() * length, 1e-12 * gravity.norm() * t_end) << i;
+    // round-off only (the inertia is inverted through the body frame, R (R^T L / I))
+    EXPECT_LT(s.w[i].norm() * length, 1e-11 * gravity.norm() * t_end) << i;
     EXPECT_LT(test::angle_between(s.q[i], s0.q[i]), 1e-12) << i;
     EXPECT_LT((s.v[i] - gravity * t_end).norm(), 1e-12 * gravity.norm() * t_end) << i;
   }
