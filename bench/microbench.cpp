@@ -1,10 +1,13 @@
-/// Micro-benchmarks of the hot paths: bond force evaluation and the coloured Jacobian fill,
-/// per body, for fiber beds of growing size.
+/// Micro-benchmarks of the hot paths: bond force evaluation and the Jacobian fill (coloured
+/// finite differences and analytic), per body, for fiber beds of growing size.
 #include <benchmark/benchmark.h>
 
 #include <random>
 #include <vector>
 
+#include "app/model_builder.hpp"
+#include "bench/colliding_bed.hpp"
+#include "integrators/analytic_jacobian.hpp"
 #include "integrators/block_jacobian.hpp"
 #include "integrators/rigid_body_ode.hpp"
 #include "model/fiber_builder.hpp"
@@ -60,6 +63,70 @@ void BM_JacobianFill(benchmark::State& st) {
   st.SetItemsProcessed(st.iterations() * static_cast<long>(sys.body_count()));
 }
 BENCHMARK(BM_JacobianFill)->Arg(10)->Arg(100)->Arg(1000);
+
+void BM_AnalyticJacobianFill(benchmark::State& st) {
+  State s;
+  DemSystem sys = make_bed(static_cast<int>(st.range(0)), s);
+  BlockJacobian jac(sys.body_count(), sys.implicit_coupling());
+  AnalyticJacobian analytic(sys, jac);
+  std::vector<double> y(13 * sys.body_count()), values(jac.nonzeros());
+  pack_state(s, y.data());
+  for (auto _ : st) {
+    analytic.fill(0.0, y.data(), values.data());
+    benchmark::DoNotOptimize(values.data());
+  }
+  st.SetItemsProcessed(st.iterations() * static_cast<long>(sys.body_count()));
+}
+BENCHMARK(BM_AnalyticJacobianFill)->Arg(10)->Arg(100)->Arg(1000);
+
+/// The Jacobian as SundialsIntegrator::jacobian computes it, on the 2100-body bed of issue #7
+/// (bench/colliding_bed.hpp: 300 fibers x 7 elements, E_b = 1e7 Pa), jittered and moving.
+/// range(0): 0 finite differences (base rhs + 13 x colours rhs), 1 analytic with the
+/// AnalyticJacobian built per call (as the integrator does), 2 analytic reusing it.
+/// range(1): bond_damping (the bench case has 0; 0.1 exercises the damping terms).
+void BM_BedJacobian(benchmark::State& st) {
+  CaseSpec spec = colliding_bed_case("cvode", 1e7, 2e-3);
+  for (auto& [name, m] : spec.materials) m.bond_damping = 0.1 * static_cast<double>(st.range(1));
+  BuiltModel model = build_model(spec);
+  DemSystem& sys = *model.system;
+  State s = sys.initial_state();
+  std::mt19937 rng(1);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    s.x[i] += 1e-5 * Vec3(noise(rng), noise(rng), noise(rng));
+    s.q[i] = (quat_exp(1e-2 * Vec3(noise(rng), noise(rng), noise(rng))) * s.q[i]).normalized();
+    s.w[i] = Vec3(noise(rng), noise(rng), noise(rng));
+  }
+  RigidBodyOde ode(sys);
+  BlockJacobian jac(sys.body_count(), sys.implicit_coupling());
+  std::vector<double> y(ode.size()), f0(ode.size()), values(jac.nonzeros()),
+      typical(ode.size(), 1e-3);
+  pack_state(s, y.data());
+  AnalyticJacobian reused(sys, jac);
+  auto rhs = [&](const double* yy, double* ff) { ode.rhs(0.0, yy, ff, false); };
+  for (auto _ : st) {
+    switch (st.range(0)) {
+      case 0:
+        rhs(y.data(), f0.data());
+        jac.fill(rhs, y.data(), f0.data(), typical, values.data());
+        break;
+      case 1: {
+        AnalyticJacobian analytic(sys, jac);
+        analytic.fill(0.0, y.data(), values.data());
+        break;
+      }
+      default:
+        reused.fill(0.0, y.data(), values.data());
+    }
+    benchmark::DoNotOptimize(values.data());
+  }
+  st.counters["bodies"] = static_cast<double>(sys.body_count());
+  st.counters["colours"] = jac.colours();
+}
+BENCHMARK(BM_BedJacobian)
+    ->ArgNames({"method", "damped"})
+    ->ArgsProduct({{0, 1, 2}, {0, 1}})
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
