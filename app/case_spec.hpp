@@ -32,7 +32,7 @@ struct AbsoluteTolerances {
 };
 
 struct IntegratorSpec {
-  std::string method = "cvode";  ///< explicit | cvode | ida | arkode
+  std::string method = "imex";  ///< a name of integrators/integrator_registry.hpp
   std::string linear_solver = "klu";
   double rtol = 1e-4;
   AbsoluteTolerances atol;         ///< `atol = x` sets position; `atol = {position = ...}` each

@@ -279,13 +279,14 @@ class ImexNewmarkIntegrator final : public Integrator {
       }
       if (converged) break;
       ++stats_.newton_failures;
-      if (fresh_) return false;  // a fresh linearisation did not help: shorten the step
-      // Relinearise about the present iterate and try again from the predictor.
-      trial_state(h);
-      newton_.linearise(t_ + h, trial_);
-      newton_.factorise(state_, 0.5 * h, h2);
-      rate_ = 1.0;
-      fresh_ = true;
+      if (fresh_) {
+        // A fresh linearisation did not help: the caller shortens the step, and the next try
+        // linearises again about its own predictor.
+        fresh_ = false;
+        need_linearisation_ = true;
+        return false;
+      }
+      // Relinearise about the predictor (not about a diverged iterate) and try again from it.
       for (std::size_t i = 0; i < n; ++i) {
         const BodyInertia& in = inertia[i];
         const Mat3 r = state_.q[i].toRotationMatrix();
@@ -293,6 +294,12 @@ class ImexNewmarkIntegrator final : public Integrator {
         const Vec3 alb = angular(in, r, bond_.torque[i]);
         for (int k = 0; k < 3; ++k) u_[6 * i + k] = h2 * ab[k], u_[6 * i + 3 + k] = h2 * alb[k];
       }
+      trial_state(h);
+      newton_.linearise(t_ + h, trial_);
+      newton_.factorise(state_, 0.5 * h, h2);
+      h_factorised_ = h;
+      rate_ = 1.0;
+      fresh_ = true;
     }
     if (!converged) return false;
     fresh_ = false;

@@ -2,28 +2,35 @@
 /// One interface for every time stepper. An Integrator owns the state and the time; the
 /// MechanicalSystem only evaluates forces for states it is handed.
 ///
-/// Contact coupling (bonds implicit, contacts explicit):
+/// Contact coupling (bonds implicit, contacts explicit); the method names and factories are in
+/// integrator_registry.hpp:
+/// - imex (the default): implicit-explicit Newmark (imex_newmark.hpp): bonds by the average
+///   acceleration rule with a lagged Newton matrix, contacts by velocity Verlet, one contact
+///   evaluation per step, the step capped by explicit_step_limit() only, so its cost does not
+///   depend on the bond modulus.
 /// - explicit: velocity Verlet on bonds and contacts together; each step is
 ///   min(safety * bond critical step, MechanicalSystem::explicit_step_limit()).
 /// - cvode, ida: the right-hand side holds bonds and contacts; contact forces are re-evaluated
 ///   at every Newton iterate (nothing is frozen or extrapolated) but are kept out of the Newton
-///   matrix, which holds the bond terms only. Before every internal step (one-step mode) the
-///   step is capped at explicit_step_limit(): a fraction of the Hertz contact time at the
-///   current normal speed (loading and unloading) (default 1/50), a fraction (0.15) of 2/omega of
-///   the stiffest contact, and half the time to close the gap of approaching pairs. So each
-///   implicit step is an explicit contact substep: a contact is crossed in >= 50 steps. Order: the
-///   BDF order (max 2 by default), since the contact forces are part of the converged BDF residual;
-///   the modified Newton iteration converges because h omega_contact <= 0.3 under the cap;
-///   stability: A-stable for the bonds, the cap for the contacts.
+///   matrix, which holds the bond terms only (analytic, analytic_jacobian.hpp). Before every
+///   internal step (one-step mode) the step is capped at explicit_step_limit(), so each implicit
+///   step is an explicit contact substep. Order: the BDF order (max 2 by default); stability:
+///   A-stable for the bonds, the cap for the contacts. They land on every output time (a stop
+///   time): their interpolants, evaluated inside steps far longer than the stiff bond periods,
+///   put the bond energy off by up to 15 times (cases/cantilever.toml sampled every 0.1 ms with
+///   arkode), which the energy check then reads as a blow-up.
 /// - arkode: ARKStep IMEX: contacts in the explicit (ERK) part, bonds and kinematics in the
 ///   implicit (DIRK) part, with ARKStepSetStabilityFn returning the same cap; order 3.
 /// - Contact history (the Mindlin spring) is committed after every accepted step and advanced
 ///   inside a step by the trapezoidal rule at the evaluation time (contact/contact_model.hpp),
 ///   so the normal and tangential parts are at the same time level.
+/// - imex and explicit never shorten a step for an output: the sample is interpolated inside the
+///   step that passes it (dense_output.hpp), with the contacts evaluated at that state.
 /// Why not literal sub-cycling inside a CVODE step: a multistep method keeps a history, and a
 /// state changed between steps needs CVodeReInit (order-1 restart and a new Jacobian; 2,000
-/// restarts made a run 4-5x slower, notes/sundials-on-debian.md §7.2); MRIStep in SUNDIALS
-/// 6.4.1 is fixed-step at the slow level and did not help second-order mechanics (§4).
+/// restarts made a run 4-5x slower); ARKStepReset likewise forces a new Jacobian (SUNDIALS 6.4
+/// arkInit with RESET_INIT sets initsetup); MRIStep in SUNDIALS 6.4.1 is fixed-step at the slow
+/// level. imex_newmark.hpp gives the measurements behind the choice.
 
 #include <cstdint>
 #include <memory>
@@ -45,7 +52,7 @@ struct Tolerances {
 };
 
 struct IntegratorSettings {
-  std::string method = "cvode";       ///< explicit | cvode | ida | arkode
+  std::string method = "imex";        ///< a name in integrator_registry.hpp
   std::string linear_solver = "klu";  ///< klu (petsc: a later back-end)
   double rtol = 1e-4;
   /// Unset absolute tolerances default to: position 1e-6 * length_scale, orientation 1e-6,
@@ -56,7 +63,8 @@ struct IntegratorSettings {
   std::optional<double> atol_position, atol_orientation, atol_velocity, atol_angular_velocity;
   std::optional<double> dt;        ///< explicit: fixed step (default safety * critical step)
   double safety = 0.8;             ///< explicit: fraction of the smallest critical step
-  std::optional<double> max_step;  ///< implicit: largest step, s
+  std::optional<double> max_step;  ///< implicit: largest step, s (imex: default 100 bond
+                                   ///< critical steps where no contact limits the step)
   std::optional<int>
       order;  ///< cvode/ida: max BDF order (default 2); arkode: method order (default 3)
 };

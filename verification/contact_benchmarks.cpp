@@ -51,7 +51,7 @@ constexpr double kImplicitRtol = 1e-6;
 constexpr double kImplicitAtolPosition = 1e-4;  ///< of delta_max
 constexpr double kImplicitAtolVelocity = 2e-8;  ///< of the impact speed
 
-const std::vector<std::string> kAllMethods{"explicit", "cvode", "ida", "arkode"};
+const std::vector<std::string> kAllMethods{"explicit", "cvode", "ida", "arkode", "imex"};
 
 // ---------------------------------------------------------------------------------------------
 // Materials and the Hertz reference (closed forms, independent of the contact code)
@@ -149,6 +149,12 @@ struct ImpactRun {
   Trace trace;
   double mass_check = kNaN;  ///< mass of the moving body in the built model, kg
 };
+
+/// explicit and imex step at the contact limit, without error control: their accuracy is set
+/// by integrator.contact_fraction, not by tolerances.
+bool fixed_contact_steps(const std::string& method) {
+  return method == "explicit" || method == "imex";
+}
 
 /// Sets the method and, for the implicit ones, tolerances scaled to the impact.
 void set_method(CaseSpec& spec, const std::string& method, const Hertz& ref) {
@@ -537,7 +543,8 @@ void sphere_plane_hertz(const Grid& grid, Runner& runner) {
       "contact time between the interpolated zero crossings of the overlap, all sampled every "
       "t_c/50; asserted within 1 %. Rebound |v_out|/|v_in| within 0.5 % in that run and in an "
       "unsampled run (a single output at the end, so the integrator takes its default steps). "
-      "The 'analytic' rows check the formulas against the Chung & Ooi (2011) table and the mixing rule's "
+      "The 'analytic' rows check the formulas against the Chung & Ooi (2011) table and the mixing "
+      "rule's "
       "E* for a rigid wall (E = 1e20 and E = +inf, accepted by the law but not by case files).");
   // Analytic rows: the reference table, and E* of the rigid wall.
   reference_table_checks(runner, name, scenarios[0].ref, scenarios[0].label, kAlAlloy.E, 49.717e-6,
@@ -816,20 +823,21 @@ void sphere_chain_energy(const Grid& grid, Runner& runner) {
           "{:g} v (velocities). Explicit at its default settings conserves the energy after the "
           "event but its excursion during the contacts is velocity Verlet's O((omega h)^2) "
           "fluctuation, 1.9e-4 at the default contact_fraction 0.02 (reported only), so the "
-          "excursion is asserted on a second explicit run with integrator.contact_fraction = {:g} "
+          "excursion is asserted on a second explicit (and imex) run with "
+          "integrator.contact_fraction = {:g} "
           "(label '... cf={:g}'; 5.6e-5 measured).",
           kImplicitRtol, kImplicitAtolPosition, kImplicitAtolVelocity, kFineContactFraction,
           kFineContactFraction));
   struct Job {
     int n;
     std::string method;
-    bool fine;  ///< explicit with contact_fraction kFineContactFraction
+    bool fine;  ///< explicit or imex with contact_fraction kFineContactFraction
   };
   std::vector<Job> jobs;
   for (int n : grid.elements)
     for (const std::string& m : grid.methods) {
       jobs.push_back({n, m, false});
-      if (m == "explicit") jobs.push_back({n, m, true});
+      if (fixed_contact_steps(m)) jobs.push_back({n, m, true});
     }
   runner.for_each(jobs.size(), [&](std::size_t i) {
     const Job& j = jobs[i];
@@ -868,7 +876,7 @@ void sphere_chain_energy(const Grid& grid, Runner& runner) {
     const double after = (kin.back() + con.back() - e0) / e0;
     const RunKey key = key_of(name, sc, j.method, j.n);
     std::vector<Check> checks;
-    const bool default_explicit = j.method == "explicit" && !j.fine;
+    const bool default_explicit = fixed_contact_steps(j.method) && !j.fine;
     if (!j.fine)
       checks.push_back(make_check(key, "energy after the event (E_end - E0)/E0", after, 0.0, after,
                                   kEnergyTolerance));

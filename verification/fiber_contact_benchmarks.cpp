@@ -20,7 +20,7 @@ namespace {
 constexpr double kPi = std::numbers::pi;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-const std::vector<std::string> kAllMethods{"explicit", "cvode", "ida", "arkode"};
+const std::vector<std::string> kAllMethods{"explicit", "cvode", "ida", "arkode", "imex"};
 
 constexpr double kRestitution = 0.5;
 constexpr double kRestitutionTolerance = 0.01;  ///< relative, the issue's "within 1 %"
