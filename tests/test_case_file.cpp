@@ -240,7 +240,7 @@ TEST(CaseFile, DefaultsOfAMinimalCase) {
   const CaseSpec c = parse_case(kHead + kFiber, kFile);
   EXPECT_DOUBLE_EQ(c.run.output_interval, 0.01);  // duration / 100
   EXPECT_EQ(c.run.gravity, (Vector3{0, 0, 0}));
-  EXPECT_EQ(c.integrator.method, "cvode");
+  EXPECT_EQ(c.integrator.method, "imex");
   EXPECT_EQ(c.integrator.linear_solver, "klu");
   EXPECT_FALSE(c.integrator.dt.has_value());
   EXPECT_FALSE(c.integrator.atol.position.has_value());
