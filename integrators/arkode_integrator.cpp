@@ -51,17 +51,19 @@ class ArkodeIntegrator final : public SundialsIntegrator {
 
   SolverStats stats() const override {
     SolverStats s;
-    long v = 0, fe = 0, fi = 0;
-    ARKStepGetNumSteps(mem_, &v), s.steps = v;
-    ARKStepGetNumErrTestFails(mem_, &v), s.failed_steps = v;
-    ARKStepGetNumRhsEvals(mem_, &fe, &fi);
+    s.steps = sundials_counter(ARKStepGetNumSteps, mem_, "ARKStepGetNumSteps");
+    s.failed_steps = sundials_counter(ARKStepGetNumErrTestFails, mem_, "ARKStepGetNumErrTestFails");
     s.rhs_evaluations = ode_.evaluations();
-    ARKStepGetNumJacEvals(mem_, &v), s.jacobian_evaluations = v;
-    ARKStepGetNumNonlinSolvIters(mem_, &v), s.newton_iterations = v;
-    ARKStepGetNumNonlinSolvConvFails(mem_, &v), s.newton_failures = v;
-    ARKStepGetNumLinSolvSetups(mem_, &v), s.linear_setups = v;
-    ARKStepGetNumLinIters(mem_, &v), s.linear_iterations = v;
-    ARKStepGetNumExpSteps(mem_, &v), s.stability_limited_steps = v;
+    s.jacobian_evaluations = sundials_counter(ARKStepGetNumJacEvals, mem_, "ARKStepGetNumJacEvals");
+    s.newton_iterations =
+        sundials_counter(ARKStepGetNumNonlinSolvIters, mem_, "ARKStepGetNumNonlinSolvIters");
+    s.newton_failures = sundials_counter(ARKStepGetNumNonlinSolvConvFails, mem_,
+                                         "ARKStepGetNumNonlinSolvConvFails");
+    s.linear_setups =
+        sundials_counter(ARKStepGetNumLinSolvSetups, mem_, "ARKStepGetNumLinSolvSetups");
+    s.linear_iterations = sundials_counter(ARKStepGetNumLinIters, mem_, "ARKStepGetNumLinIters");
+    s.stability_limited_steps =
+        sundials_counter(ARKStepGetNumExpSteps, mem_, "ARKStepGetNumExpSteps");
     ARKStepGetLastStep(mem_, &s.last_step);
     s.current_order = settings_.order.value_or(3);
     s.min_step = min_step_;

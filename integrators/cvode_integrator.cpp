@@ -36,15 +36,16 @@ class CvodeIntegrator final : public SundialsIntegrator {
 
   SolverStats stats() const override {
     SolverStats s;
-    long v = 0;
-    CVodeGetNumSteps(mem_, &v), s.steps = v;
-    CVodeGetNumErrTestFails(mem_, &v), s.failed_steps = v;
+    s.steps = sundials_counter(CVodeGetNumSteps, mem_, "CVodeGetNumSteps");
+    s.failed_steps = sundials_counter(CVodeGetNumErrTestFails, mem_, "CVodeGetNumErrTestFails");
     s.rhs_evaluations = ode_.evaluations();
-    CVodeGetNumJacEvals(mem_, &v), s.jacobian_evaluations = v;
-    CVodeGetNumNonlinSolvIters(mem_, &v), s.newton_iterations = v;
-    CVodeGetNumNonlinSolvConvFails(mem_, &v), s.newton_failures = v;
-    CVodeGetNumLinSolvSetups(mem_, &v), s.linear_setups = v;
-    CVodeGetNumLinIters(mem_, &v), s.linear_iterations = v;
+    s.jacobian_evaluations = sundials_counter(CVodeGetNumJacEvals, mem_, "CVodeGetNumJacEvals");
+    s.newton_iterations =
+        sundials_counter(CVodeGetNumNonlinSolvIters, mem_, "CVodeGetNumNonlinSolvIters");
+    s.newton_failures =
+        sundials_counter(CVodeGetNumNonlinSolvConvFails, mem_, "CVodeGetNumNonlinSolvConvFails");
+    s.linear_setups = sundials_counter(CVodeGetNumLinSolvSetups, mem_, "CVodeGetNumLinSolvSetups");
+    s.linear_iterations = sundials_counter(CVodeGetNumLinIters, mem_, "CVodeGetNumLinIters");
     CVodeGetLastStep(mem_, &s.last_step);
     CVodeGetLastOrder(mem_, &s.current_order);
     s.min_step = min_step_;

@@ -93,14 +93,15 @@ class IdaIntegrator final : public SundialsIntegrator {
   /// IDA's counters since the last IDAInit/IDAReInit.
   SolverStats counters() const {
     SolverStats s;
-    long v = 0;
-    IDAGetNumSteps(mem_, &v), s.steps = v;
-    IDAGetNumErrTestFails(mem_, &v), s.failed_steps = v;
-    IDAGetNumJacEvals(mem_, &v), s.jacobian_evaluations = v;
-    IDAGetNumNonlinSolvIters(mem_, &v), s.newton_iterations = v;
-    IDAGetNumNonlinSolvConvFails(mem_, &v), s.newton_failures = v;
-    IDAGetNumLinSolvSetups(mem_, &v), s.linear_setups = v;
-    IDAGetNumLinIters(mem_, &v), s.linear_iterations = v;
+    s.steps = sundials_counter(IDAGetNumSteps, mem_, "IDAGetNumSteps");
+    s.failed_steps = sundials_counter(IDAGetNumErrTestFails, mem_, "IDAGetNumErrTestFails");
+    s.jacobian_evaluations = sundials_counter(IDAGetNumJacEvals, mem_, "IDAGetNumJacEvals");
+    s.newton_iterations =
+        sundials_counter(IDAGetNumNonlinSolvIters, mem_, "IDAGetNumNonlinSolvIters");
+    s.newton_failures =
+        sundials_counter(IDAGetNumNonlinSolvConvFails, mem_, "IDAGetNumNonlinSolvConvFails");
+    s.linear_setups = sundials_counter(IDAGetNumLinSolvSetups, mem_, "IDAGetNumLinSolvSetups");
+    s.linear_iterations = sundials_counter(IDAGetNumLinIters, mem_, "IDAGetNumLinIters");
     return s;
   }
 

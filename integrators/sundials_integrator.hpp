@@ -34,6 +34,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -76,6 +77,16 @@ using FlagNameFn = char* (*)(long int);
 
 /// Throws IntegrationError("<call> failed with <flag name> (<flag>) at t = ...") if flag < 0.
 void check_sundials(int flag, const char* call, FlagNameFn flag_name, double t);
+
+/// One solver counter, read through its getter (e.g. CVodeGetNumSteps): a failed read is a
+/// programming error (a null or wrong memory block), so it throws std::logic_error naming the
+/// getter instead of reporting a zero.
+template <class Getter>
+std::int64_t sundials_counter(Getter get, void* mem, const char* name) {
+  long value = 0;
+  if (get(mem, &value) < 0) throw std::logic_error(std::string(name) + " failed");
+  return value;
+}
 
 /// | |q| - 1 | past which arkode and ida renormalise: 10 times the error the controller allows
 /// per step in a unit quaternion's component, atol_orientation + rtol. A radial change that
