@@ -4,17 +4,8 @@
 
 namespace fiberdem {
 
-Quat quat_exp(const Vec3& phi) {
-  const double a2 = phi.squaredNorm();
-  if (a2 < 1e-4) {
-    // Taylor series of cos(a/2) and sin(a/2)/a to a^8: the next terms are below 1e-24 (round-off)
-    // for a < 1e-2, the rotation per step of every integrator here. Cheaper than sin and cos.
-    const double c = 1.0 - a2 / 8.0 * (1.0 - a2 / 48.0 * (1.0 - a2 / 120.0 * (1.0 - a2 / 224.0)));
-    const double k = 0.5 * (1.0 - a2 / 24.0 * (1.0 - a2 / 80.0 * (1.0 - a2 / 168.0)));
-    const Vec3 v = phi * k;
-    return Quat(c, v.x(), v.y(), v.z()).normalized();
-  }
-  const double angle = std::sqrt(a2);
+Quat quat_exp_large(const Vec3& phi) {
+  const double angle = phi.norm();
   const Vec3 v = phi * (std::sin(0.5 * angle) / angle);
   return Quat(std::cos(0.5 * angle), v.x(), v.y(), v.z());
 }

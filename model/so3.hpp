@@ -21,8 +21,21 @@ inline Mat3 skew(const Vec3& a) {
   return s;
 }
 
-/// Exponential map: rotation vector phi (rad) -> unit quaternion.
-Quat quat_exp(const Vec3& phi);
+/// quat_exp for |phi| >= 1e-2 (sin and cos).
+Quat quat_exp_large(const Vec3& phi);
+
+/// Exponential map: rotation vector phi (rad) -> unit quaternion. Below 1e-2 rad (the rotation
+/// per step of every integrator here) by the Taylor series of cos(a/2) and sin(a/2)/a to a^8,
+/// exact to round-off (the next terms are below 1e-24) and inline: no sin, cos or division.
+inline Quat quat_exp(const Vec3& phi) {
+  const double a2 = phi.squaredNorm();
+  if (a2 >= 1e-4) return quat_exp_large(phi);
+  constexpr double c1 = 1.0 / 8, c2 = 1.0 / 48, c3 = 1.0 / 120, c4 = 1.0 / 224;
+  constexpr double s1 = 1.0 / 24, s2 = 1.0 / 80, s3 = 1.0 / 168;
+  const double c = 1.0 - a2 * c1 * (1.0 - a2 * c2 * (1.0 - a2 * c3 * (1.0 - a2 * c4)));
+  const double k = 0.5 * (1.0 - a2 * s1 * (1.0 - a2 * s2 * (1.0 - a2 * s3)));
+  return Quat(c, k * phi.x(), k * phi.y(), k * phi.z());
+}
 
 /// Logarithm: unit quaternion -> rotation vector, |theta| <= pi (the short way round).
 Vec3 quat_log(const Quat& q);
