@@ -6,11 +6,8 @@
 /// (fixed planes and the inside of cylinders). A pair touches at up to three points, each with
 /// its own history (contact_geometry.hpp says where and why).
 ///
-/// Self-contact: elements of one fiber never touch when they overlap, or come within the skin,
-/// in the rest shape (fibers are straight at rest): elements i and j with
-/// |i - j| <= max(1, ceil((2 r + skin) / l)), l the element length. Neighbours are always
-/// excluded; an element shorter than the diameter excludes more (an aspect-ratio-3 fiber of 10
-/// elements would otherwise push itself apart at rest).
+/// Self-contact: elements of one fiber that overlap, or come within the skin, in the rest shape
+/// never touch (verlet_list.hpp); neighbours are always excluded.
 ///
 /// Effective mass: the damping of a pair uses the pair's translational reduced mass
 /// m_a m_b / (m_a + m_b) (a wall or fixed body: the other's mass; a plate: its own mass),
@@ -20,9 +17,8 @@
 /// the contact points' own effective masses, 1/m = 1/m_body + (r x n).I^-1.(r x n) (a quarter
 /// of an element's mass at its end): the conservative choice for stability.
 ///
-/// Broad phase: a Verlet list. Candidate pairs are found with a uniform cell grid (cell = the
-/// largest bounding diameter + skin, so the cost grows linearly with the number of bodies) and
-/// kept until some body has moved by more than half the skin since the list was built.
+/// Broad phase: a Verlet list (verlet_list.hpp); narrow phase and gap function per pair kind
+/// (pair_kinds.hpp).
 ///
 /// History and time levels: each active contact keeps its tangential (Mindlin) spring as
 /// committed at the end of the last accepted step, t_c, together with the relative velocity
@@ -31,40 +27,40 @@
 /// tangential parts are at the same time level, the force is a smooth function of (t, s) for
 /// the implicit integrators, and the update is second order. commit_step() makes that trial
 /// spring the new committed one, and drops contacts that have opened.
+///
+/// Evaluation cache: the narrow phase depends on the positions and orientations only. Each call
+/// keeps the touching points it found, keyed on (x, q) compared bit for bit, and a call at the
+/// same (x, q) (velocity Verlet commits the positions its last force evaluation saw, with the
+/// corrected velocities; the SUNDIALS integrators evaluate the forces at the state they commit)
+/// reuses them instead of a second narrow phase: the same numbers, bit for bit. step_limit()
+/// at the committed state returns the value commit_step() computed; at another state it costs
+/// O(touching points + candidate pairs + bodies) with no narrow phase when (x, q) were
+/// evaluated last (the gap function per candidate pair is a few flops), else one narrow phase.
+/// The const members share the cache under a mutex: calls from several threads on one model
+/// are correct but take turns.
+///
+/// Threads: add_forces, commit_step, step_limit and the narrow phase of elastic_energy and
+/// target_normal_forces run in parallel with OpenMP (above 1000 candidate pairs + bodies), one
+/// team per call with two barriers, the pairs in fixed chunks, in the ordered way of
+/// ordered_parallel.hpp: their results are bit for bit the same for every thread count
+/// (OMP_NUM_THREADS), not only reproducible for a given one.
 
 #include <array>
 #include <cstdint>
+#include <mutex>
 #include <string>
 #include <unordered_map>
 #include <vector>
 
 #include "contact/contact_geometry.hpp"
+#include "contact/contact_shapes.hpp"
 #include "contact/hertz_mindlin.hpp"
+#include "contact/ordered_parallel.hpp"
+#include "contact/pair_kinds.hpp"
+#include "contact/verlet_list.hpp"
 #include "model/dem_system.hpp"
 
 namespace fiberdem {
-
-struct ContactShape {
-  enum class Kind { element, sphere, plate };
-  Kind kind = Kind::element;
-  double radius = 0.0;          ///< element or sphere radius, m
-  double half_length = 0.0;     ///< element: half the cylinder length, m
-  Vec3 normal = Vec3::UnitZ();  ///< plate: unit world normal (two-sided: bodies on either side)
-  int material = 0;             ///< index into the material list
-  int fiber = -1;               ///< element: fiber index
-  int element = -1;             ///< element: index along the fiber
-  /// element: the axis midpoint sits at x + R (0, 0, centre_offset), m. Non-zero for a fiber's
-  /// end elements, whose body origin is the centre of mass including the end cap.
-  double centre_offset = 0.0;
-};
-
-struct ContactWall {
-  enum class Kind { plane, cylinder };
-  Kind kind = Kind::plane;
-  Plane plane{Vec3::Zero(), Vec3::UnitZ()};             ///< normal points to where bodies are
-  Cylinder cylinder{Vec3::Zero(), Vec3::UnitZ(), 1.0};  ///< contact on the inside
-  int material = 0;
-};
 
 struct ContactSettings {
   double skin = 0.0;               ///< m; 0: half the smallest shape radius
@@ -83,7 +79,11 @@ struct ContactStatistics {
   std::int64_t list_builds = 0;
   std::int64_t candidate_pairs = 0;  ///< in the current list
   std::int64_t active_contacts = 0;  ///< at the last commit
-  std::int64_t pair_tests = 0;       ///< narrow-phase tests at commits, cumulative
+  std::int64_t pair_tests = 0;       ///< candidate pairs of the committed states, cumulative
+  std::int64_t narrow_phases = 0;    ///< narrow-phase passes over the list (any call)
+  /// calls (add_forces, commit_step, step_limit, ...) that reused the touching points of the
+  /// last pass at the same positions and orientations instead of a pass of their own
+  std::int64_t reused_narrow_phases = 0;
 };
 
 class ContactModel final : public ExplicitForceModel {
@@ -117,54 +117,111 @@ class ContactModel final : public ExplicitForceModel {
     double spin = 0.0;  ///< mean angular velocity of the two bodies along the normal, rad/s
     double t = 0.0;
   };
-  struct Pair {
-    int a, b;  ///< body index, or -1 - wall index for a wall (always a)
+  /// One touching point of a candidate pair.
+  struct Touching {
+    ContactPoint point;
+    int pair = 0;
   };
-  /// One touching point of a pair.
+  /// The narrow phase at one configuration (positions and orientations): the touching points
+  /// of every candidate pair, by chunk of the list (chunk_range), each chunk's in pair order;
+  /// pair k's are chunks[chunk_of(k)].items[first[k] ...] (count[k] of them).
+  struct Configuration {
+    bool valid = false;  ///< for the current list
+    std::vector<Vec3> x;
+    std::vector<Quat> q;
+    std::vector<Capsule> capsules;
+    std::vector<int> first;
+    std::vector<std::uint8_t> count;
+    std::vector<ThreadList<Touching>> chunks;
+    /// per body: in a touching pair; touched[current] is the configuration's, the other one
+    /// the next pass's draft
+    std::array<std::vector<std::uint8_t>, 2> touched;
+    int current = 0;
+    std::vector<ThreadValue<int>> differs;  ///< scratch: per thread, (x, q) differ
+  };
+  /// What a pass over the configuration knows inside its team.
+  struct PassView {
+    bool reused;  ///< configuration_ was already at s
+    const std::vector<std::uint8_t>* touched;
+  };
+  /// A touching point's law at a state: the pair's law scaled by the point's share.
   struct Evaluated {
-    ContactGeometry g;
-    ContactPairProperties p;  ///< the pair's law scaled by the point's share
+    ContactPairProperties p;
     Vec3 v_rel;
     double spin;             ///< see Record
     ContactHistory history;  ///< advanced to the evaluation time
-    int slot;
   };
-  struct EvaluatedPair {
-    std::array<Evaluated, max_contact_points> point;
-    int count = 0;
+  /// What add_forces() needs of a touching point.
+  struct Contribution {
+    Vec3 force_on_b, torque_a, torque_b;
+    double dissipation;
+  };
+  /// What the step limit needs of a touching point: Gershgorin terms k_eff (1/m_a + 1/m_b)
+  /// (1/s^2) and c_n (1/m_a + 1/m_b) (1/s), contact-point masses.
+  struct PointLimit {
+    double stiffness, damping;
+  };
+  /// Per-thread results of a step-limit pass.
+  struct alignas(64) LimitPart {
+    double limit;   ///< min of the pair limits and skin limits
+    double omega2;  ///< max over the thread's bodies
+    double gamma;   ///< max over the thread's bodies
+    bool rebuild;   ///< a body has moved too far since the list was built
+  };
+  /// std::mutex that copies as a new one (the model stays copyable).
+  struct Mutex {
+    std::mutex m;
+    Mutex() = default;
+    Mutex(const Mutex&) {}
+    Mutex& operator=(const Mutex&) { return *this; }
   };
 
-  static std::uint64_t key(const Pair& p, int slot);
-  /// The touching points of pair pairs_[k] at (t, s); false when there are none.
-  bool evaluate(std::size_t k, double t, const State& s, EvaluatedPair& e) const;
-  /// Step limit of the touching points (Gershgorin terms and Hertz resolution) and of the
-  /// approach of pair k; see step_limit().
-  struct GershgorinTerm {
-    int body;
-    double stiffness;  ///< k_eff (1/m_a + 1/m_b), 1/s^2
-    double damping;    ///< c_n (1/m_a + 1/m_b), 1/s
+  PairContext context() const { return {shapes_, walls_, bounds_}; }
+  /// Sizes configuration_ and the per-chunk scratch for s, the list and `threads` (before a
+  /// team calls configure()).
+  void prepare_configuration(const State& s, int threads) const;
+  /// Team part, called by every thread of the team: makes configuration_ the narrow phase at
+  /// s, or keeps it where (x, q) are bit for bit those it holds, and calls per_chunk(c) for
+  /// every chunk c of the list right after its narrow phase, on the thread that made it.
+  /// One barrier, after the thread's own bodies; none at the end.
+  template <class PerChunk>
+  PassView configure(const State& s, int id, int team, PerChunk&& per_chunk) const;
+  /// After the team: records what configure() did.
+  void finish_configuration(const PassView& view) const;
+  /// configure() alone in a team (parallel above the threshold); all points ready.
+  void configure_alone(const State& s) const;
+  Evaluated evaluate(const Touching& tp, double t, const State& s, bool history) const;
+  /// min(limit, step limit of a pair that is not touching: it may close within the step).
+  double approach_limit(const ContactPair& pair, const State& s, double limit) const;
+  /// What commit_step() takes from limit_pass() besides the limit.
+  struct CommitTarget {
+    std::vector<ThreadList<Record>>* records;  ///< per chunk of the list, by point
+    std::vector<int>* first_record;
+    std::vector<std::uint8_t>* record_count;
+    State* limit_state;  ///< gets a copy of s
+    bool rebuild = false;
   };
-  double pair_step_limit(std::size_t k, const State& s, const EvaluatedPair* touching,
-                         std::vector<GershgorinTerm>& terms) const;
-  /// Combines the skin limit, the pair limits and the Gershgorin terms (in order) into a step.
-  double combine_step_limit(const State& s, double pair_limit,
-                            const std::vector<std::vector<GershgorinTerm>*>& terms) const;
+  /// The step limit at s (a pass over the touching points, the non-touching candidate pairs
+  /// and the bodies, after a narrow phase at s or its reuse); with `commit`, also commit_step()'s
+  /// records at time t and the rebuild test.
+  double limit_pass(double t, const State& s, CommitTarget* commit) const;
   void build_list(const State& s);
-  bool needs_rebuild(const State& s) const;
   Vec3 point_velocity(const State& s, int body, const Vec3& point) const;
   double point_mass(const State& s, int body, const Vec3& point, const Vec3& normal) const;
+  bool same_as_limit_state(const State& s) const;
 
   std::vector<ContactShape> shapes_;
   std::vector<BodyInertia> inertia_;
   std::vector<double> mass_;    ///< translational mass per body, m (fixed: infinite)
-  std::vector<int> exclusion_;  ///< per element body: same-fiber exclusion span (see above)
+  std::vector<double> bounds_;  ///< bounding_radius() per body, m
   std::vector<ContactWall> walls_;
   std::vector<std::vector<MaterialPair>> material_pairs_;
   ContactSettings settings_;
-  std::vector<Pair> pairs_;
-  /// The touching points at the last commit, by pair in pair order: pair k's are
-  /// records_[first_record_[k] ...] (record_count_[k] of them; first -1: none).
-  std::vector<Record> records_;
+  VerletList list_;
+  /// The touching points at the last commit, by chunk of the list as in a Configuration: pair
+  /// k's are records_[chunk_of(k)].items[first_record_[k] ...] (record_count_[k] of them;
+  /// first -1: none).
+  std::vector<ThreadList<Record>> records_;
   std::vector<int> first_record_;
   std::vector<std::uint8_t> record_count_;
   const Record* find_record(std::size_t k, int slot) const;
@@ -172,9 +229,13 @@ class ContactModel final : public ExplicitForceModel {
   State limit_state_;
   double limit_ = 0.0;
   bool limit_valid_ = false;
-  std::vector<Vec3> built_x_;
-  std::vector<Quat> built_q_;
-  ContactStatistics stats_;
+  mutable ContactStatistics stats_;
+  mutable Mutex mutex_;  ///< guards configuration_ and the scratch below
+  mutable Configuration configuration_;
+  mutable std::vector<ThreadList<Contribution>> contributions_;  ///< per chunk, by point
+  mutable std::vector<ThreadList<PointLimit>> point_limits_;     ///< per chunk, by point
+  mutable std::vector<LimitPart> limit_parts_;
+  std::vector<ThreadList<Record>> next_records_;
 };
 
 }  // namespace fiberdem

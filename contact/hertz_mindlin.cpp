@@ -196,4 +196,9 @@ double hertz_contact_duration(const ContactPairProperties& p, double speed) {
   return 2.8682657 * std::pow(p.m_star * p.m_star / (p.R_star * p.E_star * p.E_star * speed), 0.2);
 }
 
+double hertz_speed_for_duration(const ContactPairProperties& p, double duration) {
+  const double r = 2.8682657 / duration;
+  return p.m_star * p.m_star / (p.R_star * p.E_star * p.E_star) * (r * r * r * r * r);
+}
+
 }  // namespace fiberdem

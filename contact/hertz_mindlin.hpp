@@ -152,5 +152,8 @@ double contact_critical_step(const ContactPairProperties& p, double overlap);
 double hertz_max_overlap(const ContactPairProperties& p, double speed);
 /// Undamped Hertz contact duration, 2.8682657 (m*^2 / (R* E*^2 v))^(1/5), s.
 double hertz_contact_duration(const ContactPairProperties& p, double speed);
+/// The speed (m/s) at which hertz_contact_duration() is `duration` (s), without a pow: the
+/// duration is longer at every lower speed (it falls as v^(-1/5)).
+double hertz_speed_for_duration(const ContactPairProperties& p, double duration);
 
 }  // namespace fiberdem
