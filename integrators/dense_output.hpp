@@ -5,6 +5,7 @@
 /// q_a to q_b (slerp), angular velocities linearly. Third order in the positions, second in the
 /// rest: below the schemes' own second order, so an output sample costs no accuracy and no step.
 
+#include <utility>
 #include <vector>
 
 #include "model/state.hpp"
@@ -22,11 +23,28 @@ void interpolate_state(const State& a, const State& b, const std::vector<Vec3>& 
                        const std::vector<Vec3>& acceleration_b, double t_a, double t_b, double t,
                        State& out);
 
-/// Energy ledger (J) at fraction s of a step of length h (s) that the trapezoidal rule
-/// integrated from e0 with powers p0 -> p1 (W): the integral of the linear power, so that s = 1
-/// gives the step's own trapezoid.
-inline double ledger_at(double e0, double p0, double p1, double h, double s) {
-  return e0 + h * s * (p0 + 0.5 * s * (p1 - p0));
-}
+/// What a one-step integrator without an interpolant of its own (explicit, imex) keeps for its
+/// output samples: the start of the last step, and the sample at the last output time.
+struct StepSampler {
+  State previous, output;
+  std::vector<Vec3> acceleration_previous;  ///< m/s^2, at `previous`
+  double t_previous = 0.0, t_output = 0.0;
+  double dissipated_previous = 0.0, work_previous = 0.0;  ///< ledger at t_previous, J
+  double dissipated_output = 0.0, work_output = 0.0;      ///< ledger at t_output, J
+
+  StepSampler(const State& initial, double t0)
+      : previous(initial), output(initial), t_previous(t0), t_output(t0) {}
+  /// Called before each step from state s at time t with its ledger and accelerations.
+  void start_step(const State& s, double t, double dissipated, double work,
+                  std::vector<Vec3> acceleration) {
+    previous = s, t_previous = t;
+    dissipated_previous = dissipated, work_previous = work;
+    acceleration_previous = std::move(acceleration);
+  }
+  /// The sample at t_out in [t_previous, t]: s, its accelerations and ledger are at t (the end
+  /// of the last step); the ledger in between is interpolated linearly.
+  void sample(const State& s, double t, const std::vector<Vec3>& acceleration, double dissipated,
+              double work, double t_out);
+};
 
 }  // namespace fiberdem

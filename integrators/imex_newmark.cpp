@@ -44,11 +44,8 @@ class ImexNewmarkIntegrator final : public Integrator {
         settings_(settings),
         newton_(system),
         state_(initial),
-        previous_(initial),
-        output_(initial),
         t_(t0),
-        t_previous_(t0),
-        t_output_(t0) {
+        sampler_(initial, t0) {
     if (settings.linear_solver != "klu")
       throw std::invalid_argument(
           fmt::format("integrator.linear_solver = \"{}\" is not available for imex; use \"klu\"",
@@ -67,10 +64,10 @@ class ImexNewmarkIntegrator final : public Integrator {
   }
 
   std::string name() const override { return "imex"; }
-  double time() const override { return t_output_; }
-  const State& state() const override { return output_; }
-  double dissipated_energy() const override { return dissipated_output_; }
-  double external_work() const override { return work_output_; }
+  double time() const override { return sampler_.t_output; }
+  const State& state() const override { return sampler_.output; }
+  double dissipated_energy() const override { return sampler_.dissipated_output; }
+  double external_work() const override { return sampler_.work_output; }
 
   SolverStats stats() const override {
     SolverStats s = stats_;
@@ -94,26 +91,15 @@ class ImexNewmarkIntegrator final : public Integrator {
       if (!std::isfinite(cap)) cap = t_out - t_;  // nothing to resolve before the output
       // Within round-off of the output: landed (a whole extra step would only add round-off).
       if (t_out - t_ <= 1e-9 * cap) {
-        t_previous_ = t_ = t_out;
+        t_ = t_out;
+        sampler_.start_step(state_, t_, dissipated_, external_work_, accelerations());
         break;
       }
-      accelerations(acceleration_previous_);
+      sampler_.start_step(state_, t_, dissipated_, external_work_, accelerations());
       step(choose_step(cap));
     }
-    // Dense output: the sample at t_out lies in the last step [t_previous_, t_].
-    if (t_out >= t_) {
-      output_ = state_;
-      t_output_ = t_;
-      dissipated_output_ = dissipated_, work_output_ = external_work_;
-      return;
-    }
-    accelerations(acceleration_);
-    interpolate_state(previous_, state_, acceleration_previous_, acceleration_, t_previous_, t_,
-                      t_out, output_);
-    const double s = (t_out - t_previous_) / (t_ - t_previous_);
-    dissipated_output_ = dissipated_previous_ + s * (dissipated_ - dissipated_previous_);
-    work_output_ = work_previous_ + s * (external_work_ - work_previous_);
-    t_output_ = t_out;
+    // Dense output (dense_output.hpp): the sample at t_out lies in the last step.
+    sampler_.sample(state_, t_, accelerations(), dissipated_, external_work_, t_out);
   }
 
  private:
@@ -131,13 +117,14 @@ class ImexNewmarkIntegrator final : public Integrator {
   }
 
   /// Linear accelerations at state_ (for the dense output).
-  void accelerations(std::vector<Vec3>& a) const {
+  std::vector<Vec3> accelerations() const {
     const auto& inertia = system_.inertia();
-    a.resize(state_.size());
+    std::vector<Vec3> a(state_.size());
     for (std::size_t i = 0; i < state_.size(); ++i)
       a[i] = inertia[i].motion == Motion::fixed
                  ? Vec3::Zero()
                  : Vec3((bond_.force[i] + contact_.force[i]) / inertia[i].mass);
+    return a;
   }
 
   /// The step to take under `cap`: the factorised one while it is within the hysteresis band.
@@ -343,10 +330,6 @@ class ImexNewmarkIntegrator final : public Integrator {
     // Accept.
     const double dissipation = trial_bond_.dissipation_power + trial_contact_.dissipation_power;
     const double external = trial_bond_.external_power + trial_contact_.external_power;
-    previous_ = state_;
-    t_previous_ = t_;
-    dissipated_previous_ = dissipated_;
-    work_previous_ = external_work_;
     dissipated_ += 0.5 * h * (power_dissipated_ + dissipation);
     external_work_ += 0.5 * h * (power_external_ + external);
     power_dissipated_ = dissipation;
@@ -369,12 +352,12 @@ class ImexNewmarkIntegrator final : public Integrator {
   MechanicalSystem& system_;
   IntegratorSettings settings_;
   BondNewtonMatrix newton_;
-  State state_, previous_, output_, trial_;
-  double t_, t_previous_, t_output_;
+  State state_, trial_;
+  double t_;
+  StepSampler sampler_;  ///< the last step's start and the output sample
   Forces bond_, contact_, trial_bond_, trial_contact_;
   std::vector<Vec3> dx_, dtheta_, v_base_, l_base_, l_;
-  std::vector<Mat3> trial_rotation_;                        ///< rotation matrices of trial_.q
-  std::vector<Vec3> acceleration_previous_, acceleration_;  ///< at previous_ and state_
+  std::vector<Mat3> trial_rotation_;  ///< rotation matrices of trial_.q
   std::vector<double> u_, delta_;
   double cap_ = inf;
   double h_factorised_ = 0.0;
@@ -383,8 +366,6 @@ class ImexNewmarkIntegrator final : public Integrator {
   double length_ = 1.0;  ///< m, system length scale (weights rotations in the Newton test)
   double newton_floor_ = 0.0;
   double dissipated_ = 0.0, external_work_ = 0.0;
-  double dissipated_previous_ = 0.0, work_previous_ = 0.0;
-  double dissipated_output_ = 0.0, work_output_ = 0.0;
   double power_dissipated_ = 0.0, power_external_ = 0.0;
   SolverStats stats_;
 };

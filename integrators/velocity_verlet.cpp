@@ -12,14 +12,7 @@ namespace fiberdem {
 
 VelocityVerletIntegrator::VelocityVerletIntegrator(MechanicalSystem& system, const State& initial,
                                                    double t0, const IntegratorSettings& settings)
-    : system_(system),
-      state_(initial),
-      trial_(initial),
-      previous_(initial),
-      output_(initial),
-      t_(t0),
-      t_previous_(t0),
-      t_output_(t0) {
+    : system_(system), state_(initial), trial_(initial), t_(t0), sampler_(initial, t0) {
   const double critical = system.critical_steps().min();
   if (settings.dt && *settings.dt > critical)
     throw std::invalid_argument(fmt::format(
@@ -112,8 +105,15 @@ void VelocityVerletIntegrator::step(double h) {
   stats_.max_step = std::max(stats_.max_step, h);
 }
 
+std::vector<Vec3> VelocityVerletIntegrator::accelerations() const {
+  const auto& inertia = system_.inertia();
+  std::vector<Vec3> a(state_.size());
+  for (std::size_t i = 0; i < state_.size(); ++i) a[i] = forces_.force[i] / inertia[i].mass;
+  return a;
+}
+
 void VelocityVerletIntegrator::advance_to(double t_out) {
-  if (!(t_out > t_output_)) return;
+  if (!(t_out > sampler_.t_output)) return;
   while (t_ < t_out) {
     double h = dt_;
     if (system_.has_explicit_forces()) {
@@ -126,33 +126,15 @@ void VelocityVerletIntegrator::advance_to(double t_out) {
     if (!std::isfinite(h)) h = t_out - t_;  // nothing to resolve before the output
     // Within round-off of the output: landed (a whole extra step would only add round-off).
     if (t_out - t_ <= 1e-9 * h) {
-      t_previous_ = t_ = t_out;
+      t_ = t_out;
+      sampler_.start_step(state_, t_, dissipated_, external_work_, accelerations());
       break;
     }
-    previous_ = state_;
-    t_previous_ = t_;
-    dissipated_previous_ = dissipated_, work_previous_ = external_work_;
-    const auto& inertia = system_.inertia();
-    acceleration_previous_.resize(state_.size());
-    for (std::size_t i = 0; i < state_.size(); ++i)
-      acceleration_previous_[i] = forces_.force[i] / inertia[i].mass;
+    sampler_.start_step(state_, t_, dissipated_, external_work_, accelerations());
     step(h);
   }
   // Dense output (dense_output.hpp): the sample at t_out lies in the last step.
-  const double s = t_ > t_previous_ ? (t_out - t_previous_) / (t_ - t_previous_) : 1.0;
-  if (t_out >= t_) {
-    output_ = state_;
-  } else {
-    const auto& inertia = system_.inertia();
-    acceleration_.resize(state_.size());
-    for (std::size_t i = 0; i < state_.size(); ++i)
-      acceleration_[i] = forces_.force[i] / inertia[i].mass;
-    interpolate_state(previous_, state_, acceleration_previous_, acceleration_, t_previous_, t_,
-                      t_out, output_);
-  }
-  dissipated_output_ = dissipated_previous_ + s * (dissipated_ - dissipated_previous_);
-  work_output_ = work_previous_ + s * (external_work_ - work_previous_);
-  t_output_ = t_out;
+  sampler_.sample(state_, t_, accelerations(), dissipated_, external_work_, t_out);
 }
 
 }  // namespace fiberdem

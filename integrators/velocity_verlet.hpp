@@ -16,6 +16,7 @@
 /// output time is interpolated within the step that passes it (dense_output.hpp), and time(),
 /// state() and the energy ledger describe that sample.
 
+#include "integrators/dense_output.hpp"
 #include "integrators/integrator.hpp"
 
 namespace fiberdem {
@@ -26,29 +27,27 @@ class VelocityVerletIntegrator final : public Integrator {
                            const IntegratorSettings& settings);
 
   void advance_to(double t_out) override;
-  double time() const override { return t_output_; }
-  const State& state() const override { return output_; }
+  double time() const override { return sampler_.t_output; }
+  const State& state() const override { return sampler_.output; }
   SolverStats stats() const override { return stats_; }
   std::string name() const override { return "explicit"; }
-  double dissipated_energy() const override { return dissipated_output_; }
-  double external_work() const override { return work_output_; }
+  double dissipated_energy() const override { return sampler_.dissipated_output; }
+  double external_work() const override { return sampler_.work_output; }
 
   double step_size() const { return dt_; }
 
  private:
   void evaluate(double t, const State& s, Forces& out);
   void step(double h);
+  std::vector<Vec3> accelerations() const;  ///< F/m at state_
 
   MechanicalSystem& system_;
   State state_, trial_;
-  State previous_, output_;  ///< the last step's start, and the sample at t_output_
-  std::vector<Vec3> acceleration_previous_, acceleration_;  ///< F/m at previous_ and state_
   Forces forces_, new_forces_;
   std::vector<Vec3> momentum_half_, velocity_half_;
-  double t_, t_previous_, t_output_;
+  double t_;
+  StepSampler sampler_;  ///< the last step's start and the output sample
   double dt_;
-  double dissipated_previous_ = 0.0, work_previous_ = 0.0;
-  double dissipated_output_ = 0.0, work_output_ = 0.0;
   SolverStats stats_;
   double dissipated_ = 0.0, external_work_ = 0.0;
 };
