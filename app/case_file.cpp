@@ -573,11 +573,50 @@ PackingSpec read_packing(const TableReader& r, const Materials& materials) {
   p.container_radius = r.number("container_radius", kPositive);
   p.height = r.number("height", kPositive);
   p.aspect_ratio = r.number("aspect_ratio", kPositive);
+  r.check(
+      p.aspect_ratio >= 1.0, "aspect_ratio",
+      fmt::format("must be >= 1 (length including the caps / diameter; got {})", p.aspect_ratio));
   p.fiber_diameter = r.number("fiber_diameter", kPositive);
   p.count = r.integer("count", kPositive);
   p.elements_per_fiber = r.integer("elements_per_fiber", kPositive);
   p.material = material_ref(r, materials);
+  p.wall_material = r.opt_string("wall_material");
+  if (p.wall_material && !materials.contains(*p.wall_material))
+    r.fail("wall_material", fmt::format("unknown material '{}'", *p.wall_material));
+  p.plate_mass = r.opt_number("plate_mass", kNonNegative).value_or(p.plate_mass);
+  p.max_overlap = r.opt_number("max_overlap", kNonNegative).value_or(p.max_overlap);
+  p.settle_damping = r.opt_number("settle_damping", kNonNegative).value_or(p.settle_damping);
+  p.max_time = r.opt_number("max_time", kPositive).value_or(p.max_time);
+  p.check_interval = r.opt_number("check_interval", kPositive).value_or(p.check_interval);
+  p.rest_kinetic_fraction =
+      r.opt_number("rest_kinetic_fraction", kPositive).value_or(p.rest_kinetic_fraction);
+  p.rest_force_tolerance =
+      r.opt_number("rest_force_tolerance", kPositive).value_or(p.rest_force_tolerance);
+  r.check(p.container_radius > p.fiber_diameter, "container_radius",
+          "must be larger than the fiber diameter");
+  r.check(p.height > p.fiber_diameter, "height", "must be larger than the fiber diameter");
   return p;
+}
+
+BedSpec read_bed(const TableReader& r) {
+  BedSpec b;
+  b.line = r.line();
+  b.file = r.string("file");
+  return b;
+}
+
+ImpactSpec read_impact(const TableReader& r, const Materials& materials) {
+  ImpactSpec i;
+  i.line = r.line();
+  i.ball_diameter = r.opt_number("ball_diameter", kPositive).value_or(i.ball_diameter);
+  i.ball_speed = r.opt_number("ball_speed", kNonNegative).value_or(i.ball_speed);
+  i.ball_gap = r.opt_number("ball_gap", kNonNegative).value_or(i.ball_gap);
+  i.layers = r.opt_int("layers", kPositive).value_or(i.layers);
+  std::string name = r.string("ball_material");
+  if (!materials.contains(name))
+    r.fail("ball_material", fmt::format("unknown material '{}'", name));
+  i.ball_material = name;
+  return i;
 }
 
 OutputSpec read_output(const TableReader& r) {
@@ -606,7 +645,7 @@ void check_unique_names(const TableReader& root, std::string_view key,
 CaseSpec read_case(const Context& ctx, const toml::table& document) {
   const TableReader root(ctx, document, "",
                          {"run", "integrator", "materials", "fibers", "spheres", "planes",
-                          "cylinders", "loads", "packing", "output"});
+                          "cylinders", "loads", "packing", "bed", "impact", "output"});
   CaseSpec spec;
   spec.source = ctx.source();
   spec.run = read_run(root.table("run", {"duration", "output_interval", "seed", "gravity",
@@ -633,8 +672,25 @@ CaseSpec read_case(const Context& ctx, const toml::table& document) {
   if (root.find("packing"))
     spec.packing = read_packing(
         root.table("packing", {"container_radius", "height", "aspect_ratio", "fiber_diameter",
-                               "count", "elements_per_fiber", "material"}),
+                               "count", "elements_per_fiber", "material", "wall_material",
+                               "plate_mass", "max_overlap", "settle_damping", "max_time",
+                               "check_interval", "rest_kinetic_fraction", "rest_force_tolerance"}),
         m);
+  if (root.find("bed")) spec.bed = read_bed(root.table("bed", {"file"}));
+  if (root.find("impact")) {
+    spec.impact = read_impact(root.table("impact", {"ball_diameter", "ball_speed", "ball_gap",
+                                                    "ball_material", "layers"}),
+                              m);
+    if (!spec.packing && !spec.bed)
+      root.fail("impact", "needs a bed: a [packing] section (packed first) or [bed] file");
+    if (spec.packing && spec.packing->plate_mass <= 0.0)
+      root.fail("packing", "plate_mass: must be > 0 for an [impact] case (the source plate)");
+    if (!spec.fibers.empty() || !spec.planes.empty() || !spec.cylinders.empty() ||
+        !spec.spheres.empty())
+      root.fail("impact",
+                "an [impact] case takes its fibers, plates, container and ball from the packing "
+                "and [impact]; remove [[fibers]], [[planes]], [[cylinders]] and [[spheres]]");
+  }
   spec.output = read_output(root.table("output", {"dir", "vtk"}));
   return spec;
 }

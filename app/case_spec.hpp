@@ -102,15 +102,42 @@ struct LoadSpec {
   int line = 0;
 };
 
-/// Input of `fiberdem pack`: straight fibers dropped at random into a cylindrical container.
+/// Input of `fiberdem pack` (app/packing.hpp): straight fibers placed at random in a cylindrical
+/// container on a floor (the receiver load cell), settled under gravity, then the source plate
+/// laid on top and settled with them.
 struct PackingSpec {
   double container_radius = 0.0;  ///< m
-  double height = 0.0;            ///< m, container height
-  double aspect_ratio = 0.0;      ///< fiber length / fiber_diameter
+  double height = 0.0;            ///< m, top of the region the fibers are inserted into
+  double aspect_ratio = 0.0;      ///< overall fiber length (caps included) / fiber_diameter
   double fiber_diameter = 0.0;    ///< m
   int count = 0;                  ///< number of fibers
   int elements_per_fiber = 0;
-  std::string material;
+  std::string material;                      ///< of the fibers
+  std::optional<std::string> wall_material;  ///< floor, container and plate (default: material)
+  double plate_mass = 0.0;                   ///< kg, the source load cell; 0: no plate
+  double max_overlap = 0.0;                  ///< fiber radii, tolerated at insertion
+  double settle_damping = 0.0;               ///< 1/s, background damping while settling
+  double max_time = 2.0;                     ///< s simulated, per settling stage
+  double check_interval = 1e-3;              ///< s simulated between rest checks
+  double rest_kinetic_fraction = 1e-4;       ///< rest: kinetic energy < this * M g d_f
+  double rest_force_tolerance = 0.01;        ///< rest: |net vertical force| < this * weight
+  int line = 0;
+};
+
+/// Start a run from a packing file written by `fiberdem pack` (the fibers, their state, the
+/// source plate and the contact history).
+struct BedSpec {
+  std::string file;  ///< path, relative to the working directory
+  int line = 0;
+};
+
+/// The impact experiment on a packed bed: a ball dropped on the source plate.
+struct ImpactSpec {
+  double ball_diameter = 0.04;  ///< m
+  double ball_speed = 0.4;      ///< m/s, downward, at the start
+  double ball_gap = 1e-4;       ///< m, ball to plate at the start (the record starts before impact)
+  std::string ball_material;
+  int layers = 20;  ///< horizontal layers between the plates (layers.csv)
   int line = 0;
 };
 
@@ -130,6 +157,8 @@ struct CaseSpec {
   std::vector<CylinderSpec> cylinders;
   std::vector<LoadSpec> loads;
   std::optional<PackingSpec> packing;
+  std::optional<BedSpec> bed;
+  std::optional<ImpactSpec> impact;
   OutputSpec output;
 };
 

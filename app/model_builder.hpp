@@ -13,11 +13,13 @@ namespace fiberdem {
 struct BuiltModel {
   std::unique_ptr<DemSystem> system;
   IntegratorSettings integrator;
-  const ContactModel* contacts = nullptr;  ///< owned by system; null without contact bodies
-  std::vector<int> sphere_bodies;          ///< body index of [[spheres]] i
+  ContactModel* contacts = nullptr;  ///< owned by system; null without contact bodies
+  std::vector<int> sphere_bodies;    ///< body index of [[spheres]] i
   std::vector<std::pair<std::string, int>> plate_bodies;  ///< (name, body) of [[planes]] with mass
   /// plane.<name>.force: index into ContactModel::target_normal_forces() per [[planes]] entry
   std::vector<std::pair<std::string, std::size_t>> plane_targets;
+  /// timeseries.csv gets fiber<i>.tip.{x,y,z} columns (off for packed beds: too many fibers)
+  bool record_fiber_tips = true;
 };
 
 BuiltModel build_model(const CaseSpec& spec);

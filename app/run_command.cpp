@@ -5,6 +5,7 @@
 #include <optional>
 
 #include "app/case_file.hpp"
+#include "app/impact_run.hpp"
 #include "app/model_builder.hpp"
 #include "app/output_directory.hpp"
 #include "app/run_output.hpp"
@@ -17,6 +18,12 @@ int run_command(const RunCommandOptions& options) {
   BuiltModel model;
   try {
     spec = read_case_file(options.case_path, options.overrides);
+  } catch (const std::exception& e) {
+    std::cerr << "fiberdem: error: " << e.what() << '\n';
+    return 1;
+  }
+  if (spec.impact) return impact_run(spec, options);
+  try {
     model = build_model(spec);
     // Constructing the integrator once validates method and solver before any file is touched.
     make_integrator(model.integrator, *model.system, model.system->initial_state());

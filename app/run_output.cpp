@@ -68,6 +68,31 @@ json case_json(const CaseSpec& c) {
                           {"force", vec(l.force)},
                           {"moment", vec(l.moment)},
                           {"ramp", l.ramp}});
+  if (c.packing) {
+    const PackingSpec& p = *c.packing;
+    j["packing"] = {{"container_radius", p.container_radius},
+                    {"height", p.height},
+                    {"aspect_ratio", p.aspect_ratio},
+                    {"fiber_diameter", p.fiber_diameter},
+                    {"count", p.count},
+                    {"elements_per_fiber", p.elements_per_fiber},
+                    {"material", p.material},
+                    {"wall_material", p.wall_material.value_or(p.material)},
+                    {"plate_mass", p.plate_mass},
+                    {"max_overlap", p.max_overlap},
+                    {"settle_damping", p.settle_damping},
+                    {"max_time", p.max_time},
+                    {"check_interval", p.check_interval},
+                    {"rest_kinetic_fraction", p.rest_kinetic_fraction},
+                    {"rest_force_tolerance", p.rest_force_tolerance}};
+  }
+  if (c.bed) j["bed"] = {{"file", c.bed->file}};
+  if (c.impact)
+    j["impact"] = {{"ball_diameter", c.impact->ball_diameter},
+                   {"ball_speed", c.impact->ball_speed},
+                   {"ball_gap", c.impact->ball_gap},
+                   {"ball_material", c.impact->ball_material},
+                   {"layers", c.impact->layers}};
   j["output"] = {{"dir", c.output.dir}, {"vtk", c.output.vtk}};
   return j;
 }
@@ -108,7 +133,7 @@ void write_timeseries_csv(const std::filesystem::path& file, const SimulationRes
 }
 
 void write_summary_json(const std::filesystem::path& file, const CaseSpec& spec,
-                        const DemSystem& system, const SimulationResult& r) {
+                        const DemSystem& system, const SimulationResult& r, const json& extra) {
   json j;
   j["code"] = {{"name", "fiberdem"}, {"version", FIBERDEM_VERSION}};
   j["status"] = r.failed ? "failed" : "completed";
@@ -146,6 +171,7 @@ void write_summary_json(const std::filesystem::path& file, const CaseSpec& spec,
     for (std::size_t i = 0; i < r.columns.size(); ++i) final[r.columns[i]] = r.rows.back()[i];
     j["final"] = final;
   }
+  for (const auto& [key, value] : extra.items()) j[key] = value;
   write_json(file, j);
 }
 

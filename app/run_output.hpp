@@ -15,8 +15,10 @@ namespace fiberdem {
 nlohmann::json solver_statistics_json(const SolverStats& s);
 
 void write_timeseries_csv(const std::filesystem::path& file, const SimulationResult& r);
+/// `extra`: more top-level keys (an impact run's waves, chain, packing).
 void write_summary_json(const std::filesystem::path& file, const CaseSpec& spec,
-                        const DemSystem& system, const SimulationResult& r);
+                        const DemSystem& system, const SimulationResult& r,
+                        const nlohmann::json& extra = nlohmann::json::object());
 void write_checkpoint_json(const std::filesystem::path& file, const SimulationResult& r);
 
 /// One VTK polydata file per output frame (fibers as polylines through the joints, with the

@@ -24,15 +24,18 @@ std::vector<double> SimulationResult::series(const std::string& name) const {
   return s;
 }
 
-std::vector<std::string> timeseries_columns(const BuiltModel& model) {
+std::vector<std::string> timeseries_columns(const BuiltModel& model,
+                                            const std::vector<std::string>& extra) {
   std::vector<std::string> c{"t"};
-  for (std::size_t i = 0; i < model.system->fibers().size(); ++i)
-    for (const char* axis : {"x", "y", "z"}) c.push_back(fmt::format("fiber{}.tip.{}", i, axis));
+  if (model.record_fiber_tips)
+    for (std::size_t i = 0; i < model.system->fibers().size(); ++i)
+      for (const char* axis : {"x", "y", "z"}) c.push_back(fmt::format("fiber{}.tip.{}", i, axis));
   for (std::size_t i = 0; i < model.sphere_bodies.size(); ++i)
     for (const char* q : {"x", "y", "z", "vx", "vy", "vz", "wx", "wy", "wz"})
       c.push_back(fmt::format("sphere{}.{}", i, q));
   for (const auto& [name, target] : model.plane_targets)
     c.push_back(fmt::format("plane.{}.force", name));
+  c.insert(c.end(), extra.begin(), extra.end());
   for (const char* e : {"kinetic", "bond", "contact", "dissipated", "external_work", "balance"})
     c.push_back(fmt::format("energy.{}", e));
   return c;
@@ -42,21 +45,29 @@ namespace {
 
 /// energy.balance = kinetic + bond + contact + dissipated - external_work - (its initial value):
 /// zero up to integration error when the energy budget closes.
-std::vector<double> sample(const BuiltModel& model, const Integrator& integ, double e0) {
+std::vector<double> sample(const BuiltModel& model, const Integrator& integ, double e0,
+                           const RunOptions& options) {
   const DemSystem& sys = *model.system;
   const State& s = integ.state();
   const double t = integ.time();
   std::vector<double> row{t};
-  for (std::size_t i = 0; i < sys.fibers().size(); ++i) {
-    const Vec3 tip = sys.fiber_tip(s, i);
-    row.insert(row.end(), {tip.x(), tip.y(), tip.z()});
-  }
+  if (model.record_fiber_tips)
+    for (std::size_t i = 0; i < sys.fibers().size(); ++i) {
+      const Vec3 tip = sys.fiber_tip(s, i);
+      row.insert(row.end(), {tip.x(), tip.y(), tip.z()});
+    }
   for (const int b : model.sphere_bodies)
     for (const Vec3* v : {&s.x[b], &s.v[b], &s.w[b]})
       row.insert(row.end(), {v->x(), v->y(), v->z()});
   if (!model.plane_targets.empty()) {
     const std::vector<double> f = model.contacts->target_normal_forces(t, s);
     for (const auto& [name, target] : model.plane_targets) row.push_back(f[target]);
+  }
+  if (options.extra_sample) {
+    const std::vector<double> extra = options.extra_sample(s, t);
+    if (extra.size() != options.extra_columns.size())
+      throw std::logic_error("RunOptions::extra_sample: wrong number of values");
+    row.insert(row.end(), extra.begin(), extra.end());
   }
   const double kinetic = kinetic_energy(s, sys.inertia());
   const PotentialEnergies pe = sys.potential_energies(t, s);
@@ -146,7 +157,7 @@ SimulationResult simulate(const CaseSpec& spec, BuiltModel& model, const RunOpti
   const auto wall0 = clock::now();
   DemSystem& sys = *model.system;
   SimulationResult result;
-  result.columns = timeseries_columns(model);
+  result.columns = timeseries_columns(model, options.extra_columns);
   result.critical_steps = sys.critical_steps();
   result.tolerances = resolve_tolerances(model.integrator, sys);
   result.method = model.integrator.method;
@@ -159,9 +170,11 @@ SimulationResult simulate(const CaseSpec& spec, BuiltModel& model, const RunOpti
   const double interval =
       spec.run.output_interval > 0.0 ? spec.run.output_interval : duration / 100.0;
   const auto frames = static_cast<int>(std::ceil(duration / interval * (1.0 - 1e-12)));
-  const std::vector<double> first = sample(model, *integrator, 0.0);
+  // The energies of the first sample set e0; extra_sample sees t0 once.
+  std::vector<double> first = sample(model, *integrator, 0.0, options);
   const double e0 = first.back();
-  result.rows.push_back(sample(model, *integrator, e0));
+  first.back() = 0.0;
+  result.rows.push_back(std::move(first));
   const double controlled_rtol = result.method == "explicit" ? 0.0 : model.integrator.rtol;
   const auto floor = [&] {
     return tolerance_energy(integrator->state(), sys, result.tolerances, controlled_rtol);
@@ -184,7 +197,7 @@ SimulationResult simulate(const CaseSpec& spec, BuiltModel& model, const RunOpti
       result.checkpoint_state = integrator->state();
       break;
     }
-    result.rows.push_back(sample(model, *integrator, e0));
+    result.rows.push_back(sample(model, *integrator, e0, options));
     // Energy check (simulation.hpp): energy created, not lost; a NaN balance fails it too.
     energy_scale = std::max({energy_scale, floor(), sample_energy_scale(result.rows.back())});
     const double balance = result.rows.back().back();

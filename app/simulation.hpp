@@ -45,6 +45,10 @@ struct RunOptions {
   double progress_interval = 2.0;    ///< wall seconds between progress lines
   /// Called at t0 and at every output time with the frame number (0, 1, ...).
   std::function<void(const State&, double t, int frame)> on_output;
+  /// More time-series columns, after the built-in ones and before the energies; extra_sample
+  /// returns their values at each sample (t0 and every output time), before on_output.
+  std::vector<std::string> extra_columns;
+  std::function<std::vector<double>(const State&, double t)> extra_sample;
 };
 
 struct SimulationResult {
@@ -77,8 +81,10 @@ struct SimulationResult {
 /// result says `failed`, keeps the samples so far and the last good state.
 SimulationResult simulate(const CaseSpec& spec, BuiltModel& model, const RunOptions& options = {});
 
-/// Column names of the time series of a system (README, Outputs).
-std::vector<std::string> timeseries_columns(const BuiltModel& model);
+/// Column names of the time series of a system (README, Outputs), with `extra` before the
+/// energies.
+std::vector<std::string> timeseries_columns(const BuiltModel& model,
+                                            const std::vector<std::string>& extra = {});
 
 /// What a body is, for messages: "fiber 0 element 3", "sphere 1", "plane 'top'" (a plate) or
 /// "body 7".

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <stdexcept>
+#include <string>
 #include <utility>
 
 namespace fiberdem {
@@ -40,6 +42,26 @@ template <class T>
 bool same_bits(const std::vector<T>& a, const std::vector<T>& b, std::size_t first,
                std::size_t last) {
   return std::memcmp(a.data() + first, b.data() + first, (last - first) * sizeof(T)) == 0;
+}
+
+bool same_poses(const State& a, const State& b) {
+  return a.size() == b.size() && a.q.size() == b.q.size() && same_bits(a.x, b.x, 0, a.size()) &&
+         same_bits(a.q, b.q, 0, a.size());
+}
+
+/// A pair as ContactForceSample and SavedContact name it: a wall second, where the model keeps
+/// it first (`flipped`: the vectors of the pair change sign).
+struct OutsidePair {
+  int a, b;
+  bool flipped;
+};
+OutsidePair outside(const ContactPair& p) {
+  return p.a < 0 ? OutsidePair{p.b, p.a, true} : OutsidePair{p.a, p.b, false};
+}
+
+std::string pair_name(int a, int b) {
+  return b < 0 ? "body " + std::to_string(a) + " and wall " + std::to_string(-1 - b)
+               : "bodies " + std::to_string(a) + " and " + std::to_string(b);
 }
 
 }  // namespace
@@ -351,6 +373,138 @@ std::vector<double> ContactModel::target_normal_forces(double t, const State& s)
   return forces;
 }
 
+std::vector<ContactForceSample> ContactModel::contact_forces(double t, const State& s) const {
+  std::lock_guard lock(mutex_.m);
+  configure_alone(s);
+  std::vector<ContactForceSample> samples;
+  for (std::size_t ch = 0; ch < chunk_count(list_.size()); ++ch)
+    for (const Touching& tp : configuration_.chunks[ch].items) {
+      const ContactPair& pair = list_.pairs()[static_cast<std::size_t>(tp.pair)];
+      const ContactGeometry& g = tp.point.geometry;
+      const Evaluated ev = evaluate(tp, t, s, true);
+      const ContactForceResult r = hertz_mindlin_force(ev.p, g, ev.v_rel, ev.history);
+      const OutsidePair o = outside(pair);
+      samples.push_back({o.a, o.b, g.point, o.flipped ? Vec3(-g.normal) : g.normal, r.normal_force,
+                         o.flipped ? Vec3(-r.force_on_b) : r.force_on_b, tp.point.slot});
+    }
+  return samples;
+}
+
+// --- saving and restoring the history ---------------------------------------------------------
+
+std::vector<SavedContact> ContactModel::saved_history() const {
+  std::vector<SavedContact> saved;
+  const std::vector<ContactPair>& pairs = list_.pairs();
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    const int first = first_record_[k];
+    if (first < 0) continue;
+    const OutsidePair o = outside(pairs[k]);
+    const double sign = o.flipped ? -1.0 : 1.0;  // (exact both ways)
+    const std::vector<Record>& list = records_[chunk_of(k)].items;
+    for (int i = first; i < first + record_count_[k]; ++i) {
+      const Record& r = list[static_cast<std::size_t>(i)];
+      saved.push_back({o.a, o.b, r.slot, sign * r.committed.tangential_displacement,
+                       r.committed.sliding, sign * r.v_rel, sign * r.spin, r.t});
+    }
+  }
+  std::sort(saved.begin(), saved.end(), [](const SavedContact& x, const SavedContact& y) {
+    if (x.body_a != y.body_a) return x.body_a < y.body_a;
+    return x.body_b != y.body_b ? x.body_b < y.body_b : x.slot < y.slot;
+  });
+  return saved;
+}
+
+void ContactModel::restore_history(const std::vector<SavedContact>& saved, const State& s,
+                                   const State* list_state) {
+  std::lock_guard lock(mutex_.m);
+  const std::string where = "ContactModel::restore_history: ";
+  const std::size_t bodies = shapes_.size();
+  auto complete = [&](const State& x) {
+    return x.size() == bodies && x.q.size() == bodies && x.v.size() == bodies &&
+           x.w.size() == bodies;
+  };
+  if (!complete(s) || (list_state && !complete(*list_state)))
+    throw std::invalid_argument(where + "the state does not have one entry per body");
+  // The list: the saving model's, or one at s. (Records the model had move with it, and stay
+  // if a saved one does not fit.)
+  const State& at = list_state ? *list_state : s;
+  if (!same_poses(list_state_, at)) build_list(at);
+  if (list_state && list_.needs_rebuild(shapes_, s))
+    throw std::invalid_argument(where + "s is more than half the skin from list_state");
+  configure_alone(s);
+  const Configuration& c = configuration_;
+  const std::vector<ContactPair>& pairs = list_.pairs();
+  struct Placed {
+    std::size_t k;
+    Record record;
+  };
+  std::vector<Placed> placed;
+  placed.reserve(saved.size());
+  for (const SavedContact& sc : saved) {
+    auto fail = [&](const std::string& why) {
+      throw std::invalid_argument(where + pair_name(sc.body_a, sc.body_b) + ", slot " +
+                                  std::to_string(sc.slot) + ": " + why);
+    };
+    const int n = static_cast<int>(bodies);
+    if (sc.body_a < 0 || sc.body_a >= n || sc.body_b >= n ||
+        (sc.body_b < 0 && -1 - sc.body_b >= static_cast<int>(walls_.size())))
+      fail("no such body or wall");
+    ContactPair pair;
+    if (sc.body_b < 0) {
+      if (shapes_[sc.body_a].kind == ContactShape::Kind::plate) fail("a plate touches no wall");
+      pair = wall_pair(walls_, -1 - sc.body_b, shapes_, sc.body_a);
+    } else {
+      if (sc.body_a == sc.body_b || (shapes_[sc.body_a].kind == ContactShape::Kind::plate &&
+                                     shapes_[sc.body_b].kind == ContactShape::Kind::plate))
+        fail("not a contact pair");
+      // The orientation is a function of the shapes (body_pair), the same in every list; the
+      // vectors belong to it, so a record the other way round is an error, not a swap.
+      pair = body_pair(shapes_, sc.body_a, sc.body_b);
+      if (pair.a != sc.body_a) fail("the pair is (b, a): not as saved_history() gives it");
+    }
+    const auto b = static_cast<std::size_t>(pair.b);
+    const int* k = std::find_if(list_.incident_begin(b), list_.incident_end(b), [&](int j) {
+      return pairs[j].a == pair.a && pairs[j].b == pair.b;
+    });
+    if (k == list_.incident_end(b))
+      fail("not a candidate pair at s (farther apart than the skin): not a record of this state");
+    const auto kk = static_cast<std::size_t>(*k);
+    const std::vector<Touching>& points = c.chunks[chunk_of(kk)].items;
+    bool touching = false;
+    for (int pt = c.first[kk]; pt < c.first[kk] + c.count[kk]; ++pt)
+      touching = touching || points[static_cast<std::size_t>(pt)].point.slot == sc.slot;
+    if (!touching) fail("does not touch at s: not a record of this state");
+    const double sign = pair.a < 0 ? -1.0 : 1.0;
+    placed.push_back(
+        {kk, Record{sc.slot, ContactHistory{sign * sc.tangential_displacement, sc.sliding},
+                    sign * sc.v_rel, sign * sc.spin, sc.t}});
+  }
+  // In pair order and slot order, as build_list() places them.
+  std::sort(placed.begin(), placed.end(), [](const Placed& x, const Placed& y) {
+    return x.k != y.k ? x.k < y.k : x.record.slot < y.record.slot;
+  });
+  for (std::size_t i = 1; i < placed.size(); ++i)
+    if (placed[i].k == placed[i - 1].k && placed[i].record.slot == placed[i - 1].record.slot) {
+      const OutsidePair o = outside(pairs[placed[i].k]);
+      throw std::invalid_argument(where + pair_name(o.a, o.b) + ", slot " +
+                                  std::to_string(placed[i].record.slot) + ": saved twice");
+    }
+  const std::size_t chunks = chunk_count(pairs.size());
+  if (records_.size() < chunks) records_.resize(chunks);
+  for (std::size_t ch = 0; ch < chunks; ++ch) records_[ch].items.clear();
+  first_record_.assign(pairs.size(), -1);
+  record_count_.assign(pairs.size(), 0);
+  for (const Placed& p : placed) {
+    std::vector<Record>& records = records_[chunk_of(p.k)].items;
+    if (first_record_[p.k] < 0) first_record_[p.k] = static_cast<int>(records.size());
+    ++record_count_[p.k];
+    records.push_back(p.record);
+  }
+  stats_.active_contacts = static_cast<std::int64_t>(placed.size());
+  // commit_step()'s step limit was for the records and state before: recomputed when asked.
+  limit_valid_ = false;
+}
+
 // --- commit and step limit --------------------------------------------------------------------
 
 void ContactModel::commit_step(double t, double /*dt*/, const State& s) {
@@ -550,6 +704,10 @@ void ContactModel::build_list(const State& s) {
       moved.push_back({old[k].a, old[k].b, 0, list[static_cast<std::size_t>(i)]});
   }
   list_.build(context(), s);
+  list_state_.x = s.x;  // (s may be list_state_ itself: restore_history)
+  list_state_.q = s.q;
+  list_state_.v.assign(s.size(), Vec3::Zero());
+  list_state_.w.assign(s.size(), Vec3::Zero());
   configuration_.valid = false;
   const std::vector<ContactPair>& pairs = list_.pairs();
   stats_.candidate_pairs = static_cast<std::int64_t>(pairs.size());

@@ -39,9 +39,20 @@
 /// The const members share the cache under a mutex: calls from several threads on one model
 /// are correct but take turns.
 ///
-/// Threads: add_forces, commit_step, step_limit and the narrow phase of elastic_energy and
-/// target_normal_forces run in parallel with OpenMP (above 1000 candidate pairs + bodies), one
-/// team per call with two barriers, the pairs in fixed chunks, in the ordered way of
+/// Analysis: contact_forces() gives the force of every touching point at a state, by the same
+/// law and history advancement as add_forces() (their sums per body are add_forces()'s forces
+/// to round-off), for force chains and sums over layers or plates.
+///
+/// Saving and restoring: saved_history() is every committed record (the Mindlin spring, the
+/// relative velocity and spin at the commit, the commit time), and list_state() the poses the
+/// Verlet list was built at. A fresh model at the saved state s that restore_history() gets both
+/// continues bit for bit as the model that saved them would (forces, step limits, list
+/// rebuilds): a run started from a saved packing goes on exactly, where a fresh model would
+/// start every contact with a zero spring.
+///
+/// Threads: add_forces, commit_step, step_limit and the narrow phase of elastic_energy,
+/// target_normal_forces and contact_forces run in parallel with OpenMP (above 1000 candidate pairs
+/// + bodies), one team per call with two barriers, the pairs in fixed chunks, in the ordered way of
 /// ordered_parallel.hpp: their results are bit for bit the same for every thread count
 /// (OMP_NUM_THREADS), not only reproducible for a given one.
 
@@ -86,6 +97,36 @@ struct ContactStatistics {
   std::int64_t reused_narrow_phases = 0;
 };
 
+/// The force of one touching point at a state (ContactModel::contact_forces()). The pair is
+/// (body_a, body_b) with the normal from a to b: a wall is always b (body_b = -1 - w for wall w,
+/// in the order the walls were given, body_a the particle); otherwise the list's order (a plate
+/// before a particle, a sphere before an element, else the lower body index). SI units, world
+/// frame.
+struct ContactForceSample {
+  int body_a = 0;                  ///< body index
+  int body_b = 0;                  ///< body index, or -1 - w for static wall w
+  Vec3 point = Vec3::Zero();       ///< contact point (middle of the overlap), m
+  Vec3 normal = Vec3::UnitZ();     ///< unit, from a to b
+  double normal_force = 0.0;       ///< N, >= 0: the clamped normal force
+  Vec3 force_on_b = Vec3::Zero();  ///< N, normal + tangential; a gets -force_on_b
+  int slot = 0;                    ///< which of the pair's points (ContactPoint::slot)
+};
+
+/// One committed contact record (ContactModel::saved_history()), keyed by the pair (body_a,
+/// body_b, ContactForceSample's convention and orientation) and the slot. The vectors are in
+/// that orientation (b relative to a); for a wall, where the model keeps the wall first, they
+/// are negated both ways (exactly).
+struct SavedContact {
+  int body_a = 0;
+  int body_b = 0;                               ///< or -1 - w for static wall w
+  int slot = 0;                                 ///< ContactPoint::slot
+  Vec3 tangential_displacement = Vec3::Zero();  ///< Mindlin spring as committed, m
+  bool sliding = false;                         ///< the commit left it at the Coulomb cap
+  Vec3 v_rel = Vec3::Zero();  ///< velocity of b's point minus a's at the commit, m/s
+  double spin = 0.0;          ///< mean angular velocity of a and b along the normal, rad/s
+  double t = 0.0;             ///< commit time, s
+};
+
 class ContactModel final : public ExplicitForceModel {
  public:
   /// shapes[i] belongs to body i; inertia[i] its mass, moments and motion constraint.
@@ -106,6 +147,34 @@ class ContactModel final : public ExplicitForceModel {
   /// Normal force (N, >= 0 when pressed) that all contacts apply to each plate body and wall,
   /// at state (t, s): plate bodies first in body order, then walls in their order.
   std::vector<double> target_normal_forces(double t, const State& s) const;
+  /// Force of every touching point at state (t, s), as add_forces() takes it (no state
+  /// changes): the sum of force_on_b over a body's entries as b, minus that as a, is the force
+  /// add_forces() adds to it (to round-off: the order of the sum differs). In the list's order
+  /// (pair, then point), the same for every thread count; a list rebuilt elsewhere orders it
+  /// differently, so match entries by (body_a, body_b, slot).
+  std::vector<ContactForceSample> contact_forces(double t, const State& s) const;
+
+  /// Every committed record, sorted by (body_a, body_b, slot): the same for every thread count
+  /// and every list build.
+  std::vector<SavedContact> saved_history() const;
+  /// Poses (x, q; v and w zero) the current Verlet list was built at: saved with the history,
+  /// they let restore_history() rebuild the very same list.
+  const State& list_state() const { return list_state_; }
+  /// Replaces all records by `saved` (from saved_history() of a model of the same shapes,
+  /// walls and settings at the committed state s), for a model whose next call is at s: builds
+  /// the list at `list_state` (the saving model's list_state(); with it the continuation is
+  /// exact in everything: forces, step limits, list rebuilds) or, without it, at s (the same
+  /// touching points and records, but another list order, so a body's sum over several pairs
+  /// may differ in the last bits, and other pairs not yet touching, which limit the step, and
+  /// other rebuild times), unless the list was built there already. Touching points of s without a
+  /// record start as new contacts. The step limit is recomputed at the next step_limit(). Throws
+  /// std::invalid_argument, naming the bodies and leaving the records as they were, for a record
+  /// that does not fit s: a pair that is not in the list (it cannot touch at s), a slot that does
+  /// not touch at s, a body pair in the wrong orientation or out of range, a duplicate; and for a
+  /// list_state from which s has moved by more than half the skin.
+  void restore_history(const std::vector<SavedContact>& saved, const State& s,
+                       const State* list_state = nullptr);
+
   const ContactStatistics& statistics() const { return stats_; }
 
  private:
@@ -218,6 +287,7 @@ class ContactModel final : public ExplicitForceModel {
   std::vector<std::vector<MaterialPair>> material_pairs_;
   ContactSettings settings_;
   VerletList list_;
+  State list_state_;  ///< list_state()
   /// The touching points at the last commit, by chunk of the list as in a Configuration: pair
   /// k's are records_[chunk_of(k)].items[first_record_[k] ...] (record_count_[k] of them;
   /// first -1: none).

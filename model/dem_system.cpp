@@ -30,6 +30,20 @@ Vec3 DemSystem::fiber_tip(const State& s, std::size_t fiber) const {
   return s.x[i] + s.q[i].normalized() * f.tip_anchor();
 }
 
+std::vector<DemSystem::BondSample> DemSystem::bond_samples(const State& s) const {
+  std::vector<BondSample> out(bonds_.size());
+  for (std::size_t k = 0; k < bonds_.size(); ++k) {
+    const BondLink& link = bonds_[k];
+    const BondEndPose a = end_pose(s, link.body_a, link.fixed_a);
+    const BondEndPose b = end_pose(s, link.body_b, link.fixed_b);
+    out[k].energy = link.law.energy(a, b);
+    out[k].position = link.body_a != BondLink::fixed
+                          ? Vec3(a.x + a.q.normalized() * link.law.end_a().anchor)
+                          : Vec3(b.x + b.q.normalized() * link.law.end_b().anchor);
+  }
+  return out;
+}
+
 double DemSystem::gravity_energy(const State& s) const {
   double e = 0.0;
   for (std::size_t i = 0; i < body_count(); ++i) e -= inertia_[i].mass * gravity_.dot(s.x[i]);

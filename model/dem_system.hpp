@@ -100,6 +100,13 @@ class DemSystem final : public MechanicalSystem {
   Vec3 fiber_tip(const State& s, std::size_t fiber) const;
   /// Gravitational potential energy, J (relative to the origin).
   double gravity_energy(const State& s) const;
+  /// Elastic energy (J) and world joint position (m, the anchor on the bond's first movable
+  /// end) of every bond, in bonds() order: where the bond energy sits, for layer sums.
+  struct BondSample {
+    double energy = 0.0;
+    Vec3 position = Vec3::Zero();
+  };
+  std::vector<BondSample> bond_samples(const State& s) const;
 
   // MechanicalSystem
   std::size_t body_count() const override { return inertia_.size(); }

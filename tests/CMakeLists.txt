@@ -1,8 +1,8 @@
 # One gtest binary for the core (no PETSc here: it adds 0.4 s to every start).
 file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 add_executable(fiberdem_tests ${test_sources})
-target_link_libraries(fiberdem_tests PRIVATE fiberdem_verification fiberdem_app GTest::gtest_main
-                      fiberdem_warnings)
+target_link_libraries(fiberdem_tests PRIVATE fiberdem_verification fiberdem_app fiberdem_analysis
+                      GTest::gtest_main fiberdem_warnings)
 target_compile_definitions(fiberdem_tests PRIVATE FIBERDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 include(GoogleTest)
 gtest_discover_tests(fiberdem_tests DISCOVERY_TIMEOUT 60)

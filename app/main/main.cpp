@@ -2,6 +2,8 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 
+#include "analysis/waves_command.hpp"
+#include "app/impact_run.hpp"
 #include "app/run_command.hpp"
 #include "verification/verify_command.hpp"
 #ifdef FIBERDEM_HAVE_BENCH
@@ -23,12 +25,33 @@ int main(int argc, char** argv) {
       ->take_all();
   run_cmd->add_flag("-q,--quiet", run.quiet, "No progress output");
 
+  fiberdem::PackCommandOptions pack;
+  auto* pack_cmd = app.add_subcommand(
+      "pack",
+      "Pack and settle a fiber bed from the case's [packing]; writes <output.dir>/packing.json");
+  pack_cmd->add_option("case", pack.case_path, "Case file (TOML)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  pack_cmd->add_option("--set", pack.overrides, "Override a case key, as for run")->take_all();
+  pack_cmd->add_flag("-q,--quiet", pack.quiet, "No progress output");
+
   fiberdem::VerifyOptions verify;
   auto* verify_cmd =
       app.add_subcommand("verify", "Run the verification benchmarks and write a report");
   verify_cmd->add_flag("--quick", verify.quick, "The quick subset (as in CI)");
   verify_cmd->add_option("--report-dir", verify.report_dir, "Where report.md and plots go");
   verify_cmd->add_option("--filter", verify.filter, "Only benchmarks whose name contains this");
+
+  fiberdem::WavesOptions waves;
+  auto* waves_cmd = app.add_subcommand(
+      "waves", "Wave metrics (t_S, t_R, v_w, v_pk, alpha) of a load-cell CSV, as JSON");
+  // No ExistingFile check: waves_command names a missing file in its own error.
+  waves_cmd->add_option("file", waves.file, "CSV with a header line")->required();
+  waves_cmd->add_option("--height", waves.height, "Plate distance H at impact, m")->required();
+  waves_cmd->add_option("--time", waves.time, "Time column")->capture_default_str();
+  waves_cmd->add_option("--source", waves.source, "Source force column")->capture_default_str();
+  waves_cmd->add_option("--receiver", waves.receiver, "Receiver force column")
+      ->capture_default_str();
 
 #ifdef FIBERDEM_HAVE_BENCH
   fiberdem::BenchOptions bench;
@@ -38,7 +61,9 @@ int main(int argc, char** argv) {
 
   CLI11_PARSE(app, argc, argv);
   if (*run_cmd) return fiberdem::run_command(run);
+  if (*pack_cmd) return fiberdem::pack_command(pack);
   if (*verify_cmd) return fiberdem::verify_command(verify);
+  if (*waves_cmd) return fiberdem::waves_command(waves);
 #ifdef FIBERDEM_HAVE_BENCH
   if (*bench_cmd) return fiberdem::bench_command(bench);
 #endif

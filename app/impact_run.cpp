@@ -1,0 +1,249 @@
+#include "app/impact_run.hpp"
+
+#include <fmt/format.h>
+#include <fmt/os.h>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <numbers>
+#include <optional>
+#include <set>
+
+#include "analysis/chain_estimates.hpp"
+#include "analysis/force_chain.hpp"
+#include "analysis/wave_metrics.hpp"
+#include "app/bed_case.hpp"
+#include "app/case_file.hpp"
+#include "app/impact_recorder.hpp"
+#include "app/output_directory.hpp"
+#include "app/packing.hpp"
+#include "app/run_output.hpp"
+#include "app/simulation.hpp"
+
+#ifndef FIBERDEM_SOURCE_DIR
+#define FIBERDEM_SOURCE_DIR "."
+#endif
+
+namespace fiberdem {
+
+using nlohmann::json;
+
+namespace {
+
+json chain_json(const ForceChain& c) {
+  return {{"percolates", c.percolates},
+          {"fibers", c.length()},
+          {"ids", c.fibers},
+          {"threshold_N", c.threshold},
+          {"threshold_halvings", c.threshold_halvings}};
+}
+
+/// Packs (or reads [bed] file), with the messages of a failure.
+std::optional<Packing> obtain_packing(const CaseSpec& spec, OutputDirectory& out, bool quiet,
+                                      int& exit_code) {
+  try {
+    if (spec.bed) {
+      Packing p = read_packing_file(spec.bed->file);
+      check_packing_inputs(p, spec, spec.bed->file);
+      return p;
+    }
+    return make_packing(spec, quiet ? nullptr : &std::cerr);
+  } catch (const PackingError& e) {
+    write_packing_file(out.staging() / "packing.json", e.packing);
+    const auto failed = out.abandon();
+    std::cerr << "fiberdem: error: " << e.what() << "\nfiberdem: the state reached is in "
+              << failed.string() << "/packing.json; " << out.final_path().string()
+              << "/ was left unchanged\n";
+    exit_code = 2;
+  } catch (const std::exception& e) {
+    std::cerr << "fiberdem: error: " << e.what() << '\n';
+    exit_code = 1;
+  }
+  return std::nullopt;
+}
+
+/// Fiber end points at the pre-impact state and chain membership, for the chain plot.
+void write_chain_csv(const std::filesystem::path& file, const DemSystem& sys, const State& s,
+                     const ForceChain& before, const ForceChain& peak) {
+  const std::set<int> in_before(before.fibers.begin(), before.fibers.end());
+  const std::set<int> in_peak(peak.fibers.begin(), peak.fibers.end());
+  auto out = fmt::output_file(file.string());
+  out.print("fiber,x0,y0,z0,x1,y1,z1,radius,in_chain,in_chain_at_source_peak\n");
+  for (std::size_t f = 0; f < sys.fibers().size(); ++f) {
+    const FiberRecord& rec = sys.fibers()[f];
+    const auto b0 = static_cast<std::size_t>(rec.start_body());
+    const auto b1 = static_cast<std::size_t>(rec.tip_body());
+    const Vec3 p0 = s.x[b0] + s.q[b0].normalized() * rec.start_anchor();
+    const Vec3 p1 = s.x[b1] + s.q[b1].normalized() * rec.tip_anchor();
+    const int id = static_cast<int>(f);
+    out.print("{},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{},{}\n", f, p0.x(), p0.y(),
+              p0.z(), p1.x(), p1.y(), p1.z(), rec.radius, in_before.contains(id) ? 1 : 0,
+              in_peak.contains(id) ? 1 : 0);
+  }
+}
+
+/// The plots (analysis/plot_impact.py, python3 with matplotlib); a warning when they fail.
+void make_plots(const std::filesystem::path& dir, bool quiet) {
+  const std::string script = std::string(FIBERDEM_SOURCE_DIR) + "/analysis/plot_impact.py";
+  const std::string cmd = fmt::format("/usr/bin/python3 '{}' '{}'{}", script, dir.string(),
+                                      quiet ? " > /dev/null 2>&1" : " >&2");
+  if (std::system(cmd.c_str()) != 0)
+    std::cerr << "fiberdem: warning: the plots were not made (" << cmd
+              << " failed; python3 with matplotlib is needed)\n";
+}
+
+/// H at the impact: the plate distance at the last sample before the ball touches the plate.
+double impact_height(const SimulationResult& r, double floor_z) {
+  const std::vector<double> ball = r.series("ball.force");
+  const std::vector<double> z = r.series("plate.source.z");
+  std::size_t k = 0;
+  while (k + 1 < ball.size() && ball[k + 1] <= 0.0) ++k;
+  return z[k] - floor_z;
+}
+
+}  // namespace
+
+int impact_run(const CaseSpec& spec, const RunCommandOptions& options) {
+  OutputDirectory out(spec.output.dir);
+  int code = 0;
+  std::optional<Packing> packing = obtain_packing(spec, out, options.quiet, code);
+  if (!packing) return code;
+
+  CaseSpec run_case;
+  BuiltModel model;
+  try {
+    if (!packing->plate)
+      throw std::runtime_error(spec.source + ": the packing has no source plate");
+    run_case = bed_case(spec, *packing, true);
+    model = build_model(run_case);
+    model.record_fiber_tips = false;
+    model.plane_targets.clear();  // the plate forces come from the recorder (fibers only)
+    apply_packing(*packing, model);
+    make_integrator(model.integrator, *model.system, model.system->initial_state());
+  } catch (const std::exception& e) {
+    std::cerr << "fiberdem: error: " << e.what() << '\n';
+    return 1;
+  }
+  write_packing_file(out.staging() / "packing.json", *packing);
+
+  ImpactRecorder recorder(model, packing->floor_z, spec.impact->layers);
+  std::optional<VtkWriter> vtk;
+  if (spec.output.vtk) vtk.emplace(out.staging() / "vtk", *model.system);
+  RunOptions run;
+  run.progress = options.quiet ? nullptr : &std::cerr;
+  run.extra_columns = recorder.columns();
+  run.extra_sample = [&](const State& s, double t) { return recorder.sample(s, t); };
+  if (vtk)
+    run.on_output = [&](const State& s, double t, int frame) { vtk->write_frame(s, t, frame); };
+  if (!options.quiet)
+    std::cerr << fmt::format(
+        "[fiberdem] {}: impact on a bed of {} fibers (H = {:.4g} m), {} bodies, method {}, "
+        "duration {:.4g} s\n",
+        spec.source, model.system->fibers().size(), recorder.height(), model.system->body_count(),
+        model.integrator.method, spec.run.duration);
+  const SimulationResult result = simulate(run_case, model, run);
+
+  // Analysis.
+  json extra;
+  const double pi = std::numbers::pi;
+  const PackingSpec& ps = *spec.packing;
+  json report = packing->report;
+  extra["packing"] = report;
+  try {
+    const WaveMetrics w = wave_metrics(result.series("t"), result.series("plane.source.force"),
+                                       result.series("plane.receiver.force"),
+                                       impact_height(result, packing->floor_z));
+    extra["waves"] = to_json(w);
+  } catch (const std::exception& e) {
+    extra["waves"] = {{"error", e.what()}};
+    std::cerr << "fiberdem: warning: no wave metrics: " << e.what() << '\n';
+  }
+  const ForceChain before = shortest_force_chain(recorder.pre_impact().network);
+  const ForceChain peak = shortest_force_chain(recorder.at_source_peak().network);
+  json chain = chain_json(before);
+  chain["at_source_peak"] = chain_json(peak);
+  chain["at_source_peak"]["t"] = recorder.at_source_peak().t;
+  const double theta = report.value("theta_mean_deg", 0.0) * pi / 180.0;
+  const double phi = report.value("phi", 0.0);
+  try {
+    chain["eq5"] = chain_fiber_count(report.value("fiber_volume", 0.0),
+                                     pi * packing->container_radius * packing->container_radius,
+                                     ps.fiber_diameter, ps.aspect_ratio, phi, theta);
+    chain["dispersive_distance"] = dispersive_distance_ratio(
+        ps.aspect_ratio, ps.fiber_diameter, theta, 2.0 * packing->container_radius);
+  } catch (const std::exception& e) {
+    chain["eq5_error"] = e.what();
+  }
+  extra["chain"] = chain;
+  extra["layers"] = {{"count", spec.impact->layers},
+                     {"height_m", recorder.height()},
+                     {"sum_mismatch", recorder.layer_sum_mismatch()}};
+
+  write_timeseries_csv(out.staging() / "timeseries.csv", result);
+  write_summary_json(out.staging() / "summary.json", spec, *model.system, result, extra);
+  recorder.write_layers_csv(out.staging() / "layers.csv");
+  write_chain_csv(out.staging() / "chain.csv", *model.system, recorder.pre_impact().state, before,
+                  peak);
+  if (vtk) vtk->finish();
+  write_checkpoint_json(out.staging() / "checkpoint.json", result);
+  if (result.failed) {
+    const auto failed = out.abandon();
+    std::cerr << "fiberdem: error: " << result.error
+              << "\nfiberdem: results up to t = " << result.final_time
+              << " s and a checkpoint are in " << failed.string() << "/; "
+              << out.final_path().string() << "/ was left unchanged\n";
+    return 2;
+  }
+  make_plots(out.staging(), options.quiet);
+  out.commit();
+  if (!options.quiet) {
+    const json& w = extra["waves"];
+    if (!w.contains("error"))
+      std::cerr << fmt::format(
+          "[fiberdem] F_S^p = {:.4g} N, F_R^p = {:.4g} N, v_w = {:.4g} m/s, v_pk = {:.4g} m/s, "
+          "alpha = {:.3f}; chain {} fibers (Eq. 5: {:.3g}); phi = {:.3f}\n",
+          w["F_S_peak"].get<double>(), w["F_R_peak"].get<double>(), w["v_w"].get<double>(),
+          w["v_pk"].get<double>(), w["alpha"].get<double>(), before.length(),
+          chain.value("eq5", 0.0), phi);
+    std::cerr << fmt::format("[fiberdem] done in {:.2f} s wall, {} steps; results in {}/\n",
+                             result.wall_time, result.stats.steps, out.final_path().string());
+  }
+  return 0;
+}
+
+int pack_command(const PackCommandOptions& options) {
+  CaseSpec spec;
+  try {
+    spec = read_case_file(options.case_path, options.overrides);
+    if (!spec.packing)
+      throw CaseError(options.case_path + ": packing: missing [packing] table (what to pack)");
+  } catch (const std::exception& e) {
+    std::cerr << "fiberdem: error: " << e.what() << '\n';
+    return 1;
+  }
+  OutputDirectory out(spec.output.dir);
+  int code = 0;
+  CaseSpec pack_spec = spec;
+  pack_spec.bed.reset();  // `pack` always packs
+  std::optional<Packing> packing = obtain_packing(pack_spec, out, options.quiet, code);
+  if (!packing) return code;
+  write_packing_file(out.staging() / "packing.json", *packing);
+  if (spec.output.vtk) {
+    BuiltModel model = build_model(bed_case(spec, *packing, false));
+    apply_packing(*packing, model);
+    VtkWriter vtk(out.staging() / "vtk", *model.system);
+    vtk.write_frame(model.system->initial_state(), 0.0, 0);
+    vtk.finish();
+  }
+  out.commit();
+  std::cout << packing->report.dump(2) << '\n';
+  if (!options.quiet)
+    std::cerr << fmt::format(
+        "[fiberdem pack] done: phi = {:.4f} (core), H0 = {:.4g} m; {}/packing.json\n",
+        packing->report.value("phi", 0.0), packing->report.value("H0", 0.0),
+        out.final_path().string());
+  return 0;
+}
+
+}  // namespace fiberdem
