@@ -1,7 +1,10 @@
 #include "app/bed_case.hpp"
 
 #include <fmt/format.h>
+#include <algorithm>
+#include <set>
 #include <stdexcept>
+#include <tuple>
 
 namespace fiberdem {
 
@@ -101,13 +104,14 @@ void apply_packing(const Packing& packing, BuiltModel& model) {
   DemSystem& sys = *model.system;
   State& s = sys.initial_state();
   const std::vector<int> map = packing_to_model_bodies(packing, model);
-  std::size_t k = 0;
-  for (const PackedFiber& f : packing.fibers) {
-    if (f.bodies.empty()) {
-      k += static_cast<std::size_t>(sys.fibers()[&f - packing.fibers.data()].elements);
+  std::size_t k = 0;  // packing body
+  for (std::size_t f = 0; f < packing.fibers.size(); ++f) {
+    const std::vector<BodyState>& bodies = packing.fibers[f].bodies;
+    if (bodies.empty()) {  // a fiber just placed: the model's straight rest state
+      k += static_cast<std::size_t>(sys.fibers()[f].elements);
       continue;
     }
-    for (const BodyState& b : f.bodies) {
+    for (const BodyState& b : bodies) {
       const auto i = static_cast<std::size_t>(map[k++]);
       s.x[i] = b.x;
       s.q[i] = b.q;
@@ -121,10 +125,20 @@ void apply_packing(const Packing& packing, BuiltModel& model) {
     s.v[i] = Vec3(0.0, 0.0, packing.plate->vz);
   }
   if (!model.contacts) return;
-  std::vector<SavedContact> contacts = packing.contacts;
-  for (SavedContact& c : contacts) {
+  // The packing's state is the integrator's (dense) output at the end of settling, within one
+  // step of the last commit that the records come from: a point that closed or opened in
+  // between has no record or a record that does not touch. Records are kept for the points
+  // that touch at the saved state; the others are dropped (new points start with a zero
+  // spring). At rest the difference is nil.
+  std::set<std::tuple<int, int, int>> touching;
+  for (const ContactForceSample& c : model.contacts->contact_forces(0.0, s))
+    touching.emplace(c.body_a, c.body_b, c.slot);
+  std::vector<SavedContact> contacts;
+  for (SavedContact c : packing.contacts) {
     c.body_a = map.at(static_cast<std::size_t>(c.body_a));
     if (c.body_b >= 0) c.body_b = map.at(static_cast<std::size_t>(c.body_b));
+    c.t = std::min(c.t, 0.0);
+    if (touching.contains({c.body_a, c.body_b, c.slot})) contacts.push_back(c);
   }
   model.contacts->restore_history(contacts, s);
 }

@@ -592,16 +592,22 @@ PackingSpec read_packing(const TableReader& r, const Materials& materials) {
       r.opt_number("rest_kinetic_fraction", kPositive).value_or(p.rest_kinetic_fraction);
   p.rest_force_tolerance =
       r.opt_number("rest_force_tolerance", kPositive).value_or(p.rest_force_tolerance);
+  p.contact_fraction = r.opt_number("contact_fraction", kFraction);
   r.check(p.container_radius > p.fiber_diameter, "container_radius",
           "must be larger than the fiber diameter");
   r.check(p.height > p.fiber_diameter, "height", "must be larger than the fiber diameter");
   return p;
 }
 
+/// [bed] file: relative to the case file's folder when written in the file, to the working
+/// directory when given by --set.
 BedSpec read_bed(const TableReader& r) {
   BedSpec b;
   b.line = r.line();
   b.file = r.string("file");
+  const std::filesystem::path file(b.file);
+  if (file.is_relative() && !from_override(*r.find("file")))
+    b.file = (std::filesystem::path(r.context().source()).parent_path() / file).string();
   return b;
 }
 
@@ -674,7 +680,7 @@ CaseSpec read_case(const Context& ctx, const toml::table& document) {
         root.table("packing", {"container_radius", "height", "aspect_ratio", "fiber_diameter",
                                "count", "elements_per_fiber", "material", "wall_material",
                                "plate_mass", "max_overlap", "settle_damping", "max_time",
-                               "check_interval", "rest_kinetic_fraction", "rest_force_tolerance"}),
+                               "check_interval", "rest_kinetic_fraction", "rest_force_tolerance", "contact_fraction"}),
         m);
   if (root.find("bed")) spec.bed = read_bed(root.table("bed", {"file"}));
   if (root.find("impact")) {

@@ -121,13 +121,18 @@ struct PackingSpec {
   double check_interval = 1e-3;              ///< s simulated between rest checks
   double rest_kinetic_fraction = 1e-4;       ///< rest: kinetic energy < this * M g d_f
   double rest_force_tolerance = 0.01;        ///< rest: |net vertical force| < this * weight
+  /// integrator.contact_fraction while settling (default: the integrator's): the collisions of
+  /// settling need not be resolved as finely as the impact's
+  std::optional<double> contact_fraction;
   int line = 0;
 };
 
 /// Start a run from a packing file written by `fiberdem pack` (the fibers, their state, the
 /// source plate and the contact history).
 struct BedSpec {
-  std::string file;  ///< path, relative to the working directory
+  /// path; a relative one is resolved against the case file's folder (against the working
+  /// directory when it comes from --set)
+  std::string file;
   int line = 0;
 };
 

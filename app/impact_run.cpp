@@ -129,7 +129,7 @@ int impact_run(const CaseSpec& spec, const RunCommandOptions& options) {
 
   ImpactRecorder recorder(model, packing->floor_z, spec.impact->layers);
   std::optional<VtkWriter> vtk;
-  if (spec.output.vtk) vtk.emplace(out.staging() / "vtk", *model.system);
+  if (spec.output.vtk) vtk.emplace(out.staging() / "vtk", model, run_case);
   RunOptions run;
   run.progress = options.quiet ? nullptr : &std::cerr;
   run.extra_columns = recorder.columns();
@@ -232,7 +232,7 @@ int pack_command(const PackCommandOptions& options) {
   if (spec.output.vtk) {
     BuiltModel model = build_model(bed_case(spec, *packing, false));
     apply_packing(*packing, model);
-    VtkWriter vtk(out.staging() / "vtk", *model.system);
+    VtkWriter vtk(out.staging() / "vtk", *model.system, model.contacts);
     vtk.write_frame(model.system->initial_state(), 0.0, 0);
     vtk.finish();
   }

@@ -143,21 +143,23 @@ double bed_top(const DemSystem& sys, const State& s) {
 json packing_inputs(const CaseSpec& spec) {
   const PackingSpec& p = *spec.packing;
   json j;
-  j["packing"] = {{"container_radius", p.container_radius},
-                  {"height", p.height},
-                  {"aspect_ratio", p.aspect_ratio},
-                  {"fiber_diameter", p.fiber_diameter},
-                  {"count", p.count},
-                  {"elements_per_fiber", p.elements_per_fiber},
-                  {"material", p.material},
-                  {"wall_material", wall_material(p)},
-                  {"plate_mass", p.plate_mass},
-                  {"max_overlap", p.max_overlap},
-                  {"settle_damping", p.settle_damping},
-                  {"max_time", p.max_time},
-                  {"check_interval", p.check_interval},
-                  {"rest_kinetic_fraction", p.rest_kinetic_fraction},
-                  {"rest_force_tolerance", p.rest_force_tolerance}};
+  j["packing"] = {
+      {"container_radius", p.container_radius},
+      {"height", p.height},
+      {"aspect_ratio", p.aspect_ratio},
+      {"fiber_diameter", p.fiber_diameter},
+      {"count", p.count},
+      {"elements_per_fiber", p.elements_per_fiber},
+      {"material", p.material},
+      {"wall_material", wall_material(p)},
+      {"plate_mass", p.plate_mass},
+      {"max_overlap", p.max_overlap},
+      {"settle_damping", p.settle_damping},
+      {"max_time", p.max_time},
+      {"check_interval", p.check_interval},
+      {"rest_kinetic_fraction", p.rest_kinetic_fraction},
+      {"rest_force_tolerance", p.rest_force_tolerance},
+      {"contact_fraction", p.contact_fraction.value_or(spec.integrator.contact_fraction)}};
   j["fiber_material"] = material_json(spec.materials.at(p.material));
   j["wall_material"] = material_json(spec.materials.at(wall_material(p)));
   j["gravity"] = {spec.run.gravity[0], spec.run.gravity[1], spec.run.gravity[2]};
@@ -231,6 +233,7 @@ Packing make_packing(const CaseSpec& spec, std::ostream* progress) {
   auto run_stage = [&](const std::string& name) {
     CaseSpec c = bed_case(spec, p, false);
     c.run.global_damping = ps.settle_damping;
+    c.integrator.contact_fraction = ps.contact_fraction.value_or(c.integrator.contact_fraction);
     BuiltModel model = build_model(c);
     apply_packing(p, model);
     StageResult result = settle(model, ps, name, progress);

@@ -34,7 +34,7 @@ int run_command(const RunCommandOptions& options) {
 
   OutputDirectory out(spec.output.dir);
   std::optional<VtkWriter> vtk;
-  if (spec.output.vtk) vtk.emplace(out.staging() / "vtk", *model.system);
+  if (spec.output.vtk) vtk.emplace(out.staging() / "vtk", model, spec);
   RunOptions run;
   run.progress = options.quiet ? nullptr : &std::cerr;
   if (vtk)

@@ -16,4 +16,4 @@ find_program(FIBERDEM_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH
 add_test(NAME smoke_cases
          COMMAND ${FIBERDEM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/smoke_cases.py
                  $<TARGET_FILE:fiberdem> ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/smoke)
-set_tests_properties(smoke_cases PROPERTIES TIMEOUT 300)
+set_tests_properties(smoke_cases PROPERTIES TIMEOUT 900)

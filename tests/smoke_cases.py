@@ -53,6 +53,51 @@ for method in ["cvode", "explicit"]:
         check(f"impact {method}", "ball rebound vz", f["sphere0.vz"], 0.27, 0.30)
         check(f"impact {method}", "|energy balance| (J)", abs(f["energy.balance"]), 0.0, 4e-4)
 
+# The impact study. The default case (README's first command) from its shipped packing.
+s = run("impact.toml", "impact_default")
+if s:
+    w = s.get("waves", {})
+    if "error" in w:
+        failures.append(f"impact default: no wave metrics: {w['error']}")
+    else:
+        check("impact default", "F_S_peak (N)", w["F_S_peak"], 1.0, 1e4)
+        check("impact default", "F_R_peak (N)", w["F_R_peak"], 0.1, 1e4)
+        check("impact default", "v_w (m/s)", w["v_w"], 1.0, 1e4)
+        check("impact default", "alpha", w["alpha"], -1.0, 1.0)
+    check("impact default", "packing.phi", s["packing"]["phi"], 0.2, 0.8)
+    check("impact default", "chain fibers", s["chain"]["fibers"], 1, 100)
+    check("impact default", "layer sum mismatch", s["layers"]["sum_mismatch"], 0.0, 1e-9)
+    for f in ["layers.csv", "chain.csv", "packing.json", "forces.png", "layers.png", "chain.png"]:
+        if not (work / "impact_default" / f).exists():
+            failures.append(f"impact default: {f} missing")
+
+# A packing made from scratch (small), and an impact run that starts from it.
+small = ["--set", "packing.count=30", "--set", "packing.height=0.015"]
+out = work / "pack_small"
+r = subprocess.run([exe, "pack", str(source / "cases" / "impact.toml"), "-q", "--set",
+                    f"output.dir={out}"] + small, capture_output=True, text=True)
+if r.returncode != 0:
+    failures.append(f"pack small: exit {r.returncode}: {r.stderr.strip()}")
+else:
+    report = json.loads(r.stdout)
+    check("pack small", "phi", report["phi"], 0.05, 0.8)
+    check("pack small", "H0 (m)", report["H0"], 2e-3, 0.015)
+    s = run("impact.toml", "impact_small", f"bed.file={out / 'packing.json'}", "packing.count=30",
+            "packing.height=0.015", "run.duration=1e-3")
+    if s:
+        check("impact small", "ball.force max (N)",
+              max(0.0, s["final"]["ball.force"]), 0.0, 1e5)
+        check("impact small", "|energy balance| (J)", abs(s["final"]["energy.balance"]), 0.0,
+              1e-3)
+    # a packing made from other inputs is refused, naming the key
+    bad = subprocess.run([exe, "run", str(source / "cases" / "impact.toml"), "-q", "--set",
+                          f"bed.file={out / 'packing.json'}", "--set",
+                          f"output.dir={work / 'mismatch'}"], capture_output=True, text=True)
+    if bad.returncode == 0 or "packing.count" not in bad.stderr:
+        failures.append(f"mismatched packing not refused: {bad.returncode} {bad.stderr}")
+    else:
+        print("ok   mismatched packing refused:", bad.stderr.strip())
+
 # bad input: clear error, non-zero exit, nothing written
 bad = subprocess.run([exe, "run", str(source / "cases" / "cantilever.toml"), "-q", "--set",
                       "materials.resin.density=-1", "--set", f"output.dir={work / 'bad'}"],
