@@ -128,6 +128,12 @@ void add_contact_bodies(const CaseSpec& spec, BuiltModel& built) {
   built.plate_bodies = plate_bodies;
   ContactSettings settings;
   settings.contact_fraction = spec.integrator.contact_fraction;
+  // The floor speed of resting contacts (ContactSettings::min_normal_speed).
+  const double g = to_vec3(spec.run.gravity).norm();
+  double r_min = std::numeric_limits<double>::infinity();
+  for (const ContactShape& shape : shapes)
+    if (shape.kind != ContactShape::Kind::plate) r_min = std::min(r_min, shape.radius);
+  if (g > 0.0 && std::isfinite(r_min)) settings.min_normal_speed = std::sqrt(2.0 * g * r_min);
   auto model = std::make_unique<ContactModel>(std::move(shapes), sys.inertia(), std::move(walls),
                                               materials, settings, sys.initial_state());
   built.contacts = model.get();

@@ -87,6 +87,14 @@ StageResult settle(BuiltModel& model, const PackingSpec& ps, const std::string& 
     }
     const State& s = integ->state();
     r.kinetic = kinetic_energy(s, sys.inertia());
+    // Falling from the insertion height gives at most M g height: much more is an instability.
+    if (!(r.kinetic <= 10.0 * mass * g * ps.height)) {
+      r.error = fmt::format(
+          "packing stage '{}': kinetic energy {:.4g} J at t = {:.6g} s exceeds 10 x M g height = "
+          "{:.4g} J: the settling is unstable",
+          stage, r.kinetic, integ->time(), 10.0 * mass * g * ps.height);
+      break;
+    }
     r.net_force = net_vertical_force(sys, integ->time(), s);
     if (last_kinetic > 0.0 && r.kinetic > 0.0 && r.kinetic < last_kinetic)
       rate = std::log(last_kinetic / r.kinetic) / ps.check_interval;

@@ -547,7 +547,10 @@ double ContactModel::approach_limit(const ContactPair& pair, const State& s, dou
   // Not touching yet: a pair that may close within the step must not jump deep into contact.
   // The gap uses bounding spheres (an underestimate, so the limit errs on the safe side), and
   // the Hertz time a rough R*.
-  const PairGap gap = pair_gap(context(), pair, s);
+  PairGap gap = pair_gap(context(), pair, s);
+  // A pair within the skin closes at least at the floor speed (ContactSettings).
+  if (settings_.min_normal_speed > 0.0 && gap.gap < settings_.skin)
+    gap.closing = std::max(gap.closing, settings_.min_normal_speed);
   if (!(gap.closing > 0.0)) return limit;
   const double travel = 0.5 * std::max(gap.gap, 0.0) / gap.closing;
   if (travel >= limit) return limit;  // max(resolved, travel) cannot lower it
@@ -615,7 +618,8 @@ double ContactModel::limit_pass(double t, const State& s, CommitTarget* commit) 
                                 1.0 / point_mass(s, pair.b, g.point, g.normal);
         limits[pt] = {normal_contact_stiffness(ev.p, g.overlap) * inv_mass,
                       tsuji_damping_coefficient(ev.p, g.overlap) * inv_mass};
-        const double normal_speed = std::abs(ev.v_rel.dot(g.normal));
+        const double normal_speed =
+            std::max(std::abs(ev.v_rel.dot(g.normal)), settings_.min_normal_speed);
         if (normal_speed > 0.0)
           part.limit = std::min(
               part.limit, settings_.contact_fraction * hertz_contact_duration(ev.p, normal_speed));

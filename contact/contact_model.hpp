@@ -84,6 +84,15 @@ struct ContactSettings {
   /// cases/impact_demo.toml's peak forces within 0.1 % of a run at 1/5 of the step (and the
   /// old step count), where 0.15 took 3.4 times as many steps for the same answer.
   double critical_fraction = 0.5;
+  /// m/s, >= 0: the normal speed below which the Hertz resolution (contact_fraction) and the
+  /// approach limit count a touching or approaching pair as if it moved at this speed. A body
+  /// that starts at rest on a wall or another body (a packed bed) has no closing speed and, at
+  /// zero overlap, no contact stiffness: without a floor nothing limits the step but the bonds,
+  /// and soft bonds (E_b = 79 Pa: an explicit bond step of 7 ms) let it sink 0.2 mm into the wall
+  /// in one step under gravity and blow up. The model builder sets it to sqrt(2 g r_min), the
+  /// speed of a fall through the smallest shape radius under gravity (0.14 m/s for r = 1 mm);
+  /// 0 (no floor) without gravity.
+  double min_normal_speed = 0.0;
 };
 
 struct ContactStatistics {
