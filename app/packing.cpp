@@ -245,6 +245,10 @@ Packing make_packing(const CaseSpec& spec, std::ostream* progress) {
     BuiltModel model = build_model(c);
     apply_packing(p, model);
     StageResult result = settle(model, ps, name, progress);
+    // The state is the integrator's dense output at the check time, a fraction of a step before
+    // the last commit of the contacts: commit them at that state, so that the saved records
+    // (touching points, springs, times <= 0) are those of the saved state.
+    if (model.contacts) model.contacts->commit_step(result.t, 0.0, result.state);
     store_state(model, result.state, result.t, p);
     p.time += result.t;
     stages.push_back(stage_json(name, result));
