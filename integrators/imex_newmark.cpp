@@ -255,8 +255,13 @@ class ImexNewmarkIntegrator final : public Integrator {
         // crate): the error left after a correction is about rate * |correction|.
         if (it > 0) rate_ = std::max(0.3 * rate_, norm / previous_norm);
         // Converged: the error left is below rtol of the largest correction (the bond
-        // acceleration to rtol), or below round-off of the positions.
-        if (norm * std::min(1.0, rate_) <= settings_.rtol * largest + newton_floor_) {
+        // acceleration to rtol), or below round-off of the positions. The first correction is
+        // taken at its face value: the rate carried over from earlier steps (where the matrix
+        // may have been fresher and the contacts elsewhere) let a first correction ten times
+        // too large pass, and settling beds created energy until they blew up (30 fibers, AR 7,
+        // E_b = 7.9e9 Pa, contact_fraction 0.05: 0.15 J from 2e-4 J at t = 0.14 s).
+        const double rate = it == 0 ? 1.0 : std::min(1.0, rate_);
+        if (norm * rate <= settings_.rtol * largest + newton_floor_) {
           converged = true;
           if (it >= 3) need_linearisation_ = true;  // slow: relinearise before the next step
           break;

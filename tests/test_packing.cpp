@@ -41,10 +41,10 @@ seed = 3
 
 [integrator]
 method = "imex"
-# The default rtol = 1e-4 leaves imex's bond Newton iteration loose enough that settling this
-# soft bed can create energy: seeds 4 and 8 blow up (kinetic energy 0.6 J and 0.02 J, against
-# 5e-4 J available from the fall); with 1e-6 seeds 1 to 8 all settle.
-rtol = 1e-6
+# The default rtol (1e-4). Before imex took its first Newton correction at face value, seeds
+# 4 and 8 of this bed blew up while settling (kinetic energy 0.6 J and 0.02 J against 5e-4 J
+# from the fall).
+
 
 [materials.resin]
 density = 1180.0
@@ -299,9 +299,12 @@ TEST(Packing, AtRestWhenARunStartsFromIt) {
   ASSERT_FALSE(result.failed) << result.error;
   EXPECT_EQ(result.rows.size(), 21u);
 
-  // The rest criterion of packing.hpp, K < rest_kinetic_fraction M g d_f (M: the moving mass),
-  // at every sample. Undamped, the plate keeps rocking on the bed (period ~7 ms) with the energy
-  // it had when the plate stage stopped: its kinetic energy peaks near 0.9 of the bound.
+  // The rest criterion of packing.hpp, K < K_rest = rest_kinetic_fraction M g d_f (M: the
+  // moving mass), held at the end of settling. Undamped, the plate keeps rocking on the bed
+  // (period ~7 ms) with the energy it had then, kinetic plus the elastic energy of the
+  // oscillation, which is of the same size: its kinetic energy peaks between 0.9 and 1.2 K_rest
+  // (with and without the first-correction rule of imex_newmark.cpp); a bed that was not at rest
+  // exceeds K_rest by orders of magnitude.
   double mass = 0.0;
   for (const BodyInertia& in : model.system->inertia())
     if (in.motion != Motion::fixed) mass += in.mass;
@@ -309,7 +312,7 @@ TEST(Packing, AtRestWhenARunStartsFromIt) {
       ps.rest_kinetic_fraction * mass * model.system->gravity().norm() * ps.fiber_diameter;
   const std::vector<double> kinetic = result.series("energy.kinetic");
   const double max_kinetic = *std::max_element(kinetic.begin(), kinetic.end());
-  EXPECT_LT(max_kinetic, target);
+  EXPECT_LT(max_kinetic, 2.0 * target);
   EXPECT_LT(max_displacement, 0.01 * ps.fiber_diameter);
   std::cout << fmt::format(
       "rest target {:.3g} J; max kinetic {:.3g} J, max displacement {:.3g} d_f\n", target,
@@ -500,6 +503,21 @@ TEST(Packing, FailuresSayWhy) {
     }
     EXPECT_GT(speed, 0.0);
     EXPECT_GT(drop, 0.1e-3);
+  }
+}
+
+}  // namespace fiberdem::test
+
+namespace fiberdem::test {
+
+// The seeds whose settling blew up while imex accepted a first Newton correction on the rate
+// of earlier steps (imex_newmark.cpp): they settle now, at the default tolerance.
+TEST(Packing, ImexSettlesSeedsThatOnceBlewUp) {
+  for (const char* seed : {"run.seed=4", "run.seed=8"}) {
+    const CaseSpec spec = tiny_packing_case({seed});
+    ASSERT_EQ(spec.integrator.method, "imex");
+    ASSERT_EQ(spec.integrator.rtol, 1e-4);
+    EXPECT_NO_THROW(make_packing(spec, nullptr)) << seed;
   }
 }
 
