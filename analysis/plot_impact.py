@@ -45,6 +45,9 @@ def plot_forces(run, summary):
         ax.axhline(level, color="grey", lw=0.6, ls=":")
         for key, color in (("t_S", "tab:red"), ("t_R", "tab:blue")):
             ax.axvline(1e3 * w[key], color=color, lw=0.8, ls="--")
+        if "window_end" in w and w["window_end"] < ts["t"][-1]:
+            ax.axvspan(1e3 * w["window_end"], t[-1], color="0.9", zorder=0,
+                       label="after the ball's second hit")
         ax.plot([1e3 * w["t_S_peak"]], [w["F_S_peak"]], "v", color="tab:red")
         ax.plot([1e3 * w["t_R_peak"]], [w["F_R_peak"]], "v", color="tab:blue")
         ax.set_title(

@@ -9,6 +9,7 @@
 #include <numbers>
 #include <optional>
 #include <set>
+#include <span>
 
 #include "analysis/chain_estimates.hpp"
 #include "analysis/force_chain.hpp"
@@ -102,6 +103,19 @@ double impact_height(const SimulationResult& r, double floor_z) {
   return z[k] - floor_z;
 }
 
+/// Samples of the response to the ball's first hit: up to (not including) the sample where the
+/// ball touches the plate a second time, or all of them. A ball heavier than e times the plate
+/// follows the plate down and hits it again once the bed has slowed the plate: a new impact,
+/// whose pulse would otherwise be taken for the source peak.
+std::size_t first_hit_window(const SimulationResult& r) {
+  const std::vector<double> ball = r.series("ball.force");
+  std::size_t k = 0;
+  while (k < ball.size() && ball[k] <= 0.0) ++k;  // before the first hit
+  while (k < ball.size() && ball[k] > 0.0) ++k;   // the first hit
+  while (k < ball.size() && ball[k] <= 0.0) ++k;  // apart
+  return std::max<std::size_t>(k, 2);
+}
+
 }  // namespace
 
 int impact_run(const CaseSpec& spec, const RunCommandOptions& options) {
@@ -151,10 +165,17 @@ int impact_run(const CaseSpec& spec, const RunCommandOptions& options) {
   json report = packing->report;
   extra["packing"] = report;
   try {
-    const WaveMetrics w = wave_metrics(result.series("t"), result.series("plane.source.force"),
-                                       result.series("plane.receiver.force"),
+    const std::vector<double> t = result.series("t");
+    const std::size_t window = first_hit_window(result);
+    const auto first = [&](const std::vector<double>& v) {
+      return std::span<const double>(v.data(), window);
+    };
+    const std::vector<double> source = result.series("plane.source.force");
+    const std::vector<double> receiver = result.series("plane.receiver.force");
+    const WaveMetrics w = wave_metrics(first(t), first(source), first(receiver),
                                        impact_height(result, packing->floor_z));
     extra["waves"] = to_json(w);
+    extra["waves"]["window_end"] = t[window - 1];
   } catch (const std::exception& e) {
     extra["waves"] = {{"error", e.what()}};
     std::cerr << "fiberdem: warning: no wave metrics: " << e.what() << '\n';

@@ -8,8 +8,10 @@
 /// summary.json keys of an impact run:
 ///   waves.{t_S, t_R, t_S_peak, t_R_peak, F_S_peak, F_R_peak, H, v_w, v_pk, alpha}
 ///     (analysis/wave_metrics.hpp, from plane.source.force and plane.receiver.force; H the
-///     distance of the plates at the last sample before the ball touches the plate); when the
-///     record does not allow them (too short, no receiver signal) waves.error says why
+///     distance of the plates at the last sample before the ball touches the plate), over the
+///     response to the first hit: the samples before the ball touches the plate a second time
+///     (waves.window_end, the last sample used); when the record does not allow them (too
+///     short, no receiver signal) waves.error says why
 ///   chain.fibers, chain.ids, chain.threshold_N, chain.threshold_halvings: the shortest
 ///     percolating force chain (analysis/force_chain.hpp) before the impact (t = 0, the bed
 ///     as packed, as the paper's chains from CT scans); chain.at_source_peak.{...} the same at
