@@ -259,7 +259,10 @@ class ImexNewmarkIntegrator final : public Integrator {
         // taken at its face value: the rate carried over from earlier steps (where the matrix
         // may have been fresher and the contacts elsewhere) let a first correction ten times
         // too large pass, and settling beds created energy until they blew up (30 fibers, AR 7,
-        // E_b = 7.9e9 Pa, contact_fraction 0.05: 0.15 J from 2e-4 J at t = 0.14 s).
+        // E_b = 7.9e9 Pa, contact_fraction 0.05: 0.15 J from 2e-4 J at t = 0.14 s). The cost:
+        // two iterations per step instead of one where the bonds are soft (colliding bed,
+        // E_b = 1e7: 0.66 -> 1.15 s per simulated ms; E_b = 1e10 unchanged); a floor of 0.25 on
+        // the carried-over rate was as slow.
         const double rate = it == 0 ? 1.0 : std::min(1.0, rate_);
         if (norm * rate <= settings_.rtol * largest + newton_floor_) {
           converged = true;
