@@ -11,6 +11,7 @@
 #include "app/fiber_placement.hpp"
 #include "app/model_builder.hpp"
 #include "app/packing_metrics.hpp"
+#include "app/spec_json.hpp"
 
 namespace fiberdem {
 
@@ -18,15 +19,11 @@ using nlohmann::json;
 
 namespace {
 
-json material_json(const MaterialSpec& m) {
-  return {{"name", m.name},
-          {"density", m.density},
-          {"youngs_modulus", m.youngs_modulus},
-          {"poisson_ratio", m.poisson_ratio},
-          {"restitution", m.restitution},
-          {"friction", m.friction},
-          {"bond_modulus", m.bond_modulus.value_or(m.youngs_modulus)},
-          {"bond_damping", m.bond_damping}};
+/// The material with its name (the packing file's inputs).
+json named_material_json(const MaterialSpec& m) {
+  json j = material_json(m);
+  j["name"] = m.name;
+  return j;
 }
 
 /// What one settling stage reached.
@@ -151,25 +148,9 @@ double bed_top(const DemSystem& sys, const State& s) {
 json packing_inputs(const CaseSpec& spec) {
   const PackingSpec& p = *spec.packing;
   json j;
-  j["packing"] = {
-      {"container_radius", p.container_radius},
-      {"height", p.height},
-      {"aspect_ratio", p.aspect_ratio},
-      {"fiber_diameter", p.fiber_diameter},
-      {"count", p.count},
-      {"elements_per_fiber", p.elements_per_fiber},
-      {"material", p.material},
-      {"wall_material", wall_material(p)},
-      {"plate_mass", p.plate_mass},
-      {"max_overlap", p.max_overlap},
-      {"settle_damping", p.settle_damping},
-      {"max_time", p.max_time},
-      {"check_interval", p.check_interval},
-      {"rest_kinetic_fraction", p.rest_kinetic_fraction},
-      {"rest_force_tolerance", p.rest_force_tolerance},
-      {"contact_fraction", p.contact_fraction.value_or(spec.integrator.contact_fraction)}};
-  j["fiber_material"] = material_json(spec.materials.at(p.material));
-  j["wall_material"] = material_json(spec.materials.at(wall_material(p)));
+  j["packing"] = packing_json(p, spec.integrator.contact_fraction);
+  j["fiber_material"] = named_material_json(spec.materials.at(p.material));
+  j["wall_material"] = named_material_json(spec.materials.at(wall_material(p)));
   j["gravity"] = {spec.run.gravity[0], spec.run.gravity[1], spec.run.gravity[2]};
   j["seed"] = spec.run.seed;
   // Recorded, not checked: a bed settled with one method may be run with another.

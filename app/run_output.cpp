@@ -1,5 +1,7 @@
 #include "run_output.hpp"
 
+#include "app/spec_json.hpp"
+
 #include <fmt/format.h>
 #include <fmt/os.h>
 #include <cmath>
@@ -45,14 +47,7 @@ json case_json(const CaseSpec& c) {
   if (c.integrator.max_step) integ["max_step"] = *c.integrator.max_step;
   if (c.integrator.order) integ["order"] = *c.integrator.order;
   j["integrator"] = integ;
-  for (const auto& [name, m] : c.materials)
-    j["materials"][name] = {{"density", m.density},
-                            {"youngs_modulus", m.youngs_modulus},
-                            {"poisson_ratio", m.poisson_ratio},
-                            {"restitution", m.restitution},
-                            {"friction", m.friction},
-                            {"bond_modulus", m.bond_modulus.value_or(m.youngs_modulus)},
-                            {"bond_damping", m.bond_damping}};
+  for (const auto& [name, m] : c.materials) j["materials"][name] = material_json(m);
   j["fibers"] = json::array();
   for (const FiberSpec& f : c.fibers)
     j["fibers"].push_back({{"material", f.material},
@@ -71,26 +66,7 @@ json case_json(const CaseSpec& c) {
                           {"force", vec(l.force)},
                           {"moment", vec(l.moment)},
                           {"ramp", l.ramp}});
-  if (c.packing) {
-    const PackingSpec& p = *c.packing;
-    j["packing"] = {
-        {"container_radius", p.container_radius},
-        {"height", p.height},
-        {"aspect_ratio", p.aspect_ratio},
-        {"fiber_diameter", p.fiber_diameter},
-        {"count", p.count},
-        {"elements_per_fiber", p.elements_per_fiber},
-        {"material", p.material},
-        {"wall_material", p.wall_material.value_or(p.material)},
-        {"plate_mass", p.plate_mass},
-        {"max_overlap", p.max_overlap},
-        {"settle_damping", p.settle_damping},
-        {"max_time", p.max_time},
-        {"check_interval", p.check_interval},
-        {"rest_kinetic_fraction", p.rest_kinetic_fraction},
-        {"rest_force_tolerance", p.rest_force_tolerance},
-        {"contact_fraction", p.contact_fraction.value_or(c.integrator.contact_fraction)}};
-  }
+  if (c.packing) j["packing"] = packing_json(*c.packing, c.integrator.contact_fraction);
   if (c.bed) j["bed"] = {{"file", c.bed->file}};
   if (c.impact)
     j["impact"] = {{"ball_diameter", c.impact->ball_diameter},
