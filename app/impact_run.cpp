@@ -14,6 +14,7 @@
 #include "analysis/chain_estimates.hpp"
 #include "analysis/force_chain.hpp"
 #include "analysis/wave_metrics.hpp"
+#include "app/analysis_script.hpp"
 #include "app/bed_case.hpp"
 #include "app/case_file.hpp"
 #include "app/impact_recorder.hpp"
@@ -21,10 +22,6 @@
 #include "app/packing.hpp"
 #include "app/run_output.hpp"
 #include "app/simulation.hpp"
-
-#ifndef FIBERDEM_SOURCE_DIR
-#define FIBERDEM_SOURCE_DIR "."
-#endif
 
 namespace fiberdem {
 
@@ -64,6 +61,30 @@ std::optional<Packing> obtain_packing(const CaseSpec& spec, OutputDirectory& out
   return std::nullopt;
 }
 
+/// Where the impact energy went by the end of the record, each over the ball's kinetic energy
+/// at the first sample: the kinetic energy left, and the changes since the first sample of the
+/// bond and contact energy, of the energy dissipated in contacts (damping, friction) and in
+/// bonds (bond damping), and the work of gravity. The first five sum to 1 + external_work up
+/// to the energy balance (the bed starts at rest).
+json energy_split(const SimulationResult& r, double ball_mass) {
+  const auto change = [&](const char* column) {
+    const std::vector<double> v = r.series(column);
+    return v.back() - v.front();
+  };
+  const double vz = r.series("sphere0.vz").front();
+  const double impact = 0.5 * ball_mass * vz * vz;
+  const double dissipated = change("energy.dissipated"),
+               in_bonds = change("energy.dissipated_bond");
+  return {{"impact_energy_J", impact},
+          {"t", r.series("t").back()},
+          {"kinetic", r.series("energy.kinetic").back() / impact},
+          {"bond_stored", change("energy.bond") / impact},
+          {"contact_stored", change("energy.contact") / impact},
+          {"contact_dissipated", (dissipated - in_bonds) / impact},
+          {"bond_dissipated", in_bonds / impact},
+          {"external_work", change("energy.external_work") / impact}};
+}
+
 /// Fiber end points at the pre-impact state and chain membership, for the chain plot.
 void write_chain_csv(const std::filesystem::path& file, const DemSystem& sys, const State& s,
                      const ForceChain& before, const ForceChain& peak) {
@@ -85,15 +106,6 @@ void write_chain_csv(const std::filesystem::path& file, const DemSystem& sys, co
 }
 
 /// The plots (analysis/plot_impact.py, python3 with matplotlib); a warning when they fail.
-void make_plots(const std::filesystem::path& dir, bool quiet) {
-  const std::string script = std::string(FIBERDEM_SOURCE_DIR) + "/analysis/plot_impact.py";
-  const std::string cmd = fmt::format("/usr/bin/python3 '{}' '{}'{}", script, dir.string(),
-                                      quiet ? " > /dev/null 2>&1" : " >&2");
-  if (std::system(cmd.c_str()) != 0)
-    std::cerr << "fiberdem: warning: the plots were not made (" << cmd
-              << " failed; python3 with matplotlib is needed)\n";
-}
-
 /// H at the impact: the plate distance at the last sample before the ball touches the plate.
 double impact_height(const SimulationResult& r, double floor_z) {
   const std::vector<double> ball = r.series("ball.force");
@@ -200,6 +212,8 @@ int impact_run(const CaseSpec& spec, const RunCommandOptions& options) {
   extra["layers"] = {{"count", spec.impact->layers},
                      {"height_m", recorder.height()},
                      {"sum_mismatch", recorder.layer_sum_mismatch()}};
+  const auto ball = static_cast<std::size_t>(model.sphere_bodies.at(0));
+  extra["energy_split"] = energy_split(result, model.system->inertia()[ball].mass);
 
   write_timeseries_csv(out.staging() / "timeseries.csv", result);
   write_summary_json(out.staging() / "summary.json", spec, *model.system, result, extra);
@@ -216,7 +230,7 @@ int impact_run(const CaseSpec& spec, const RunCommandOptions& options) {
               << out.final_path().string() << "/ was left unchanged\n";
     return 2;
   }
-  make_plots(out.staging(), options.quiet);
+  run_analysis_script("plot_impact.py", {out.staging().string()}, options.quiet);
   out.commit();
   if (!options.quiet) {
     const json& w = extra["waves"];

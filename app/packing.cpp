@@ -158,6 +158,13 @@ json packing_inputs(const CaseSpec& spec) {
   return j;
 }
 
+json checked_packing_inputs(const CaseSpec& spec) {
+  json j = packing_inputs(spec);
+  j.erase("integrator");
+  for (const char* section : {"fiber_material", "wall_material"}) j[section].erase("name");
+  return j;
+}
+
 void check_packing_inputs(const Packing& packing, const CaseSpec& spec, const std::string& file) {
   const json want = packing_inputs(spec);
   for (const char* section : {"packing", "fiber_material", "wall_material"}) {

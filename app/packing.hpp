@@ -42,6 +42,10 @@ struct PackingError : std::runtime_error {
 /// from one: [packing], the fiber and wall materials, gravity, seed, the integrator.
 nlohmann::json packing_inputs(const CaseSpec& spec);
 
+/// The part of packing_inputs that check_packing_inputs compares (no material names, no
+/// integrator): two cases with equal values can share a packing.
+nlohmann::json checked_packing_inputs(const CaseSpec& spec);
+
 /// Throws PackingError (not at rest, solver failure) or std::runtime_error (placement failed:
 /// the insertion region is too small for count fibers).
 Packing make_packing(const CaseSpec& spec, std::ostream* progress);

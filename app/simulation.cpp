@@ -36,7 +36,8 @@ std::vector<std::string> timeseries_columns(const BuiltModel& model,
   for (const auto& [name, target] : model.plane_targets)
     c.push_back(fmt::format("plane.{}.force", name));
   c.insert(c.end(), extra.begin(), extra.end());
-  for (const char* e : {"kinetic", "bond", "contact", "dissipated", "external_work", "balance"})
+  for (const char* e :
+       {"kinetic", "bond", "contact", "dissipated", "dissipated_bond", "external_work", "balance"})
     c.push_back(fmt::format("energy.{}", e));
   return c;
 }
@@ -71,10 +72,10 @@ std::vector<double> sample(const BuiltModel& model, const Integrator& integ, dou
   }
   const double kinetic = kinetic_energy(s, sys.inertia());
   const PotentialEnergies pe = sys.potential_energies(t, s);
-  const double total =
-      kinetic + pe.bond + pe.contact + integ.dissipated_energy() - integ.external_work();
-  row.insert(row.end(), {kinetic, pe.bond, pe.contact, integ.dissipated_energy(),
-                         integ.external_work(), total - e0});
+  const EnergyLedger ledger = integ.ledger();
+  const double total = kinetic + pe.bond + pe.contact + ledger.dissipated - ledger.external_work;
+  row.insert(row.end(), {kinetic, pe.bond, pe.contact, ledger.dissipated, ledger.bond_dissipated,
+                         ledger.external_work, total - e0});
   return row;
 }
 
@@ -116,9 +117,10 @@ double tolerance_energy(const State& s, const DemSystem& sys, const Tolerances& 
 
 /// The energy scale of one sample (simulation.hpp), from the row's energy columns.
 double sample_energy_scale(const std::vector<double>& row) {
-  const std::size_t n = row.size();  // ..., kinetic, bond, contact, dissipated, work, balance
-  const double kinetic = row[n - 6], bond = row[n - 5], contact = row[n - 4];
-  const double dissipated = row[n - 3], work = row[n - 2];
+  // ..., kinetic, bond, contact, dissipated, dissipated_bond, work, balance
+  const std::size_t n = row.size();
+  const double kinetic = row[n - 7], bond = row[n - 6], contact = row[n - 5];
+  const double dissipated = row[n - 4], work = row[n - 2];
   return std::max({kinetic + bond + contact, dissipated, std::abs(work)});
 }
 

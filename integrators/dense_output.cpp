@@ -42,15 +42,14 @@ void interpolate_state(const State& a, const State& b, const std::vector<Vec3>& 
 }
 
 void StepSampler::sample(const State& s, double t, const std::vector<Vec3>& acceleration,
-                         double dissipated, double work, double t_out) {
+                         const EnergyLedger& ledger, double t_out) {
   const double f = t > t_previous ? (t_out - t_previous) / (t - t_previous) : 1.0;
   if (t_out >= t)
     output = s;
   else
     interpolate_state(previous, s, acceleration_previous, acceleration, t_previous, t, t_out,
                       output);
-  dissipated_output = dissipated_previous + f * (dissipated - dissipated_previous);
-  work_output = work_previous + f * (work - work_previous);
+  ledger_output = EnergyLedger::interpolate(ledger_previous, ledger, f);
   t_output = t_out;
 }
 

@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "integrators/energy_ledger.hpp"
 #include "model/state.hpp"
 
 namespace fiberdem {
@@ -29,22 +30,21 @@ struct StepSampler {
   State previous, output;
   std::vector<Vec3> acceleration_previous;  ///< m/s^2, at `previous`
   double t_previous = 0.0, t_output = 0.0;
-  double dissipated_previous = 0.0, work_previous = 0.0;  ///< ledger at t_previous, J
-  double dissipated_output = 0.0, work_output = 0.0;      ///< ledger at t_output, J
+  EnergyLedger ledger_previous, ledger_output;  ///< at t_previous and t_output
 
   StepSampler(const State& initial, double t0)
       : previous(initial), output(initial), t_previous(t0), t_output(t0) {}
   /// Called before each step from state s at time t with its ledger and accelerations.
-  void start_step(const State& s, double t, double dissipated, double work,
+  void start_step(const State& s, double t, const EnergyLedger& ledger,
                   std::vector<Vec3> acceleration) {
     previous = s, t_previous = t;
-    dissipated_previous = dissipated, work_previous = work;
+    ledger_previous = ledger;
     acceleration_previous = std::move(acceleration);
   }
   /// The sample at t_out in [t_previous, t]: s, its accelerations and ledger are at t (the end
   /// of the last step); the ledger in between is interpolated linearly.
-  void sample(const State& s, double t, const std::vector<Vec3>& acceleration, double dissipated,
-              double work, double t_out);
+  void sample(const State& s, double t, const std::vector<Vec3>& acceleration,
+              const EnergyLedger& ledger, double t_out);
 };
 
 }  // namespace fiberdem

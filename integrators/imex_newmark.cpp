@@ -54,8 +54,7 @@ class ImexNewmarkIntegrator final : public Integrator {
     if (!std::isfinite(cap_)) cap_ = 100.0 * system.critical_steps().bond;
     const std::size_t n = system.body_count();
     forces_at(t0, state_, bond_, contact_);
-    power_dissipated_ = bond_.dissipation_power + contact_.dissipation_power;
-    power_external_ = bond_.external_power + contact_.external_power;
+    powers_ = LedgerPowers::of(bond_) + LedgerPowers::of(contact_);
     trial_rotation_.assign(n, Mat3::Identity());
     dx_.resize(n), dtheta_.resize(n), v_base_.resize(n), l_base_.resize(n), l_.resize(n);
     u_.resize(6 * n), delta_.resize(6 * n);
@@ -66,8 +65,7 @@ class ImexNewmarkIntegrator final : public Integrator {
   std::string name() const override { return "imex"; }
   double time() const override { return sampler_.t_output; }
   const State& state() const override { return sampler_.output; }
-  double dissipated_energy() const override { return sampler_.dissipated_output; }
-  double external_work() const override { return sampler_.work_output; }
+  EnergyLedger ledger() const override { return sampler_.ledger_output; }
 
   SolverStats stats() const override {
     SolverStats s = stats_;
@@ -92,14 +90,14 @@ class ImexNewmarkIntegrator final : public Integrator {
       // Within round-off of the output: landed (a whole extra step would only add round-off).
       if (t_out - t_ <= 1e-9 * cap) {
         t_ = t_out;
-        sampler_.start_step(state_, t_, dissipated_, external_work_, accelerations());
+        sampler_.start_step(state_, t_, ledger_, accelerations());
         break;
       }
-      sampler_.start_step(state_, t_, dissipated_, external_work_, accelerations());
+      sampler_.start_step(state_, t_, ledger_, accelerations());
       step(choose_step(cap));
     }
     // Dense output (dense_output.hpp): the sample at t_out lies in the last step.
-    sampler_.sample(state_, t_, accelerations(), dissipated_, external_work_, t_out);
+    sampler_.sample(state_, t_, accelerations(), ledger_, t_out);
   }
 
  private:
@@ -336,12 +334,9 @@ class ImexNewmarkIntegrator final : public Integrator {
       throw RecoverableEvaluationError(
           fmt::format("non-finite contact force on body {}", non_finite));
     // Accept.
-    const double dissipation = trial_bond_.dissipation_power + trial_contact_.dissipation_power;
-    const double external = trial_bond_.external_power + trial_contact_.external_power;
-    dissipated_ += 0.5 * h * (power_dissipated_ + dissipation);
-    external_work_ += 0.5 * h * (power_external_ + external);
-    power_dissipated_ = dissipation;
-    power_external_ = external;
+    const LedgerPowers powers = LedgerPowers::of(trial_bond_) + LedgerPowers::of(trial_contact_);
+    ledger_.add_step(h, powers_, powers);
+    powers_ = powers;
     // The Newmark bond forces carry no power bookkeeping: keep the evaluated ones' (last
     // iterate, within the Newton tolerance).
     std::swap(state_, trial_);
@@ -373,8 +368,8 @@ class ImexNewmarkIntegrator final : public Integrator {
   double rate_ = 1.0;    ///< estimated convergence rate of the Newton iteration
   double length_ = 1.0;  ///< m, system length scale (weights rotations in the Newton test)
   double newton_floor_ = 0.0;
-  double dissipated_ = 0.0, external_work_ = 0.0;
-  double power_dissipated_ = 0.0, power_external_ = 0.0;
+  EnergyLedger ledger_;
+  LedgerPowers powers_;  ///< at state_
   SolverStats stats_;
 };
 

@@ -38,6 +38,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "integrators/energy_ledger.hpp"
 #include "model/mechanical_system.hpp"
 
 namespace fiberdem {
@@ -108,9 +109,10 @@ class Integrator {
   virtual const State& state() const = 0;
   virtual SolverStats stats() const = 0;
   virtual std::string name() const = 0;
-  /// Energy ledger, J: accumulated dissipation and work of external forces since the start.
-  virtual double dissipated_energy() const = 0;
-  virtual double external_work() const = 0;
+  /// Energy ledger (energy_ledger.hpp) at time().
+  virtual EnergyLedger ledger() const = 0;
+  double dissipated_energy() const { return ledger().dissipated; }
+  double external_work() const { return ledger().external_work; }
 };
 
 /// Creates the integrator named by settings.method, starting from `initial` at time t0.

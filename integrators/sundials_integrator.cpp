@@ -74,8 +74,7 @@ SundialsIntegrator::SundialsIntegrator(MechanicalSystem& system, const State& in
   scratch_.resize(ode_.size());
   // Powers at the initial state start the trapezoidal energy ledger.
   ode_.rhs(t0, N_VGetArrayPointer(y_.get()), scratch_.data(), true);
-  last_dissipation_power_ = ode_.forces().dissipation_power;
-  last_external_power_ = ode_.forces().external_power;
+  last_powers_ = LedgerPowers::of(ode_.forces());
 }
 
 void SundialsIntegrator::fill_tolerances(N_Vector atol) const {
@@ -125,12 +124,10 @@ bool SundialsIntegrator::renormalise_if_drifted() {
 
 void SundialsIntegrator::update_ledger(double t_new, double t_old) {
   ode_.rhs(t_new, N_VGetArrayPointer(y_.get()), scratch_.data(), true);
-  const Forces& f = ode_.forces();
+  const LedgerPowers powers = LedgerPowers::of(ode_.forces());
   const double h = t_new - t_old;
-  dissipated_ += 0.5 * h * (last_dissipation_power_ + f.dissipation_power);
-  external_work_ += 0.5 * h * (last_external_power_ + f.external_power);
-  last_dissipation_power_ = f.dissipation_power;
-  last_external_power_ = f.external_power;
+  ledger_.add_step(h, last_powers_, powers);
+  last_powers_ = powers;
   min_step_ = min_step_ > 0.0 ? std::min(min_step_, h) : h;
   max_step_ = std::max(max_step_, h);
 }

@@ -102,8 +102,7 @@ class SundialsIntegrator : public Integrator {
   void advance_to(double t_out) final;
   double time() const final { return t_; }
   const State& state() const final { return state_; }
-  double dissipated_energy() const final { return dissipated_; }
-  double external_work() const final { return external_work_; }
+  EnergyLedger ledger() const final { return ledger_; }
 
  protected:
   SundialsIntegrator(MechanicalSystem& system, const State& initial, double t0,
@@ -157,8 +156,8 @@ class SundialsIntegrator : public Integrator {
   std::string callback_error_;  ///< message of a fatal exception inside a callback
   State state_;
   double t_;
-  double dissipated_ = 0.0, external_work_ = 0.0;
-  double last_dissipation_power_ = 0.0, last_external_power_ = 0.0;
+  EnergyLedger ledger_;
+  LedgerPowers last_powers_;  ///< at the last accepted step's end
   double min_step_ = 0.0, max_step_ = 0.0;
   std::int64_t renormalisations_ = 0;
 

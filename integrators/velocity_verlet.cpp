@@ -93,8 +93,7 @@ void VelocityVerletIntegrator::step(double h) {
     trial_.w[i] = angular_velocity(trial_.q[i].toRotationMatrix(), inertia[i].moments,
                                    momentum_half_[i] + 0.5 * h * new_forces_.torque[i]);
   }
-  dissipated_ += 0.5 * h * (forces_.dissipation_power + new_forces_.dissipation_power);
-  external_work_ += 0.5 * h * (forces_.external_power + new_forces_.external_power);
+  ledger_.add_step(h, LedgerPowers::of(forces_), LedgerPowers::of(new_forces_));
   std::swap(state_, trial_);
   std::swap(forces_, new_forces_);
   t_ += h;
@@ -127,14 +126,14 @@ void VelocityVerletIntegrator::advance_to(double t_out) {
     // Within round-off of the output: landed (a whole extra step would only add round-off).
     if (t_out - t_ <= 1e-9 * h) {
       t_ = t_out;
-      sampler_.start_step(state_, t_, dissipated_, external_work_, accelerations());
+      sampler_.start_step(state_, t_, ledger_, accelerations());
       break;
     }
-    sampler_.start_step(state_, t_, dissipated_, external_work_, accelerations());
+    sampler_.start_step(state_, t_, ledger_, accelerations());
     step(h);
   }
   // Dense output (dense_output.hpp): the sample at t_out lies in the last step.
-  sampler_.sample(state_, t_, accelerations(), dissipated_, external_work_, t_out);
+  sampler_.sample(state_, t_, accelerations(), ledger_, t_out);
 }
 
 }  // namespace fiberdem

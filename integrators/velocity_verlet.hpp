@@ -31,8 +31,7 @@ class VelocityVerletIntegrator final : public Integrator {
   const State& state() const override { return sampler_.output; }
   SolverStats stats() const override { return stats_; }
   std::string name() const override { return "explicit"; }
-  double dissipated_energy() const override { return sampler_.dissipated_output; }
-  double external_work() const override { return sampler_.work_output; }
+  EnergyLedger ledger() const override { return sampler_.ledger_output; }
 
   double step_size() const { return dt_; }
 
@@ -49,7 +48,7 @@ class VelocityVerletIntegrator final : public Integrator {
   StepSampler sampler_;  ///< the last step's start and the output sample
   double dt_;
   SolverStats stats_;
-  double dissipated_ = 0.0, external_work_ = 0.0;
+  EnergyLedger ledger_;
 };
 
 }  // namespace fiberdem

@@ -77,6 +77,7 @@ void DemSystem::implicit_forces(double t, const State& s, Forces& out) const {
       out.torque[link.body_b] += e.torque_b;
     }
     out.dissipation_power += e.dissipation_power;
+    out.bond_dissipation_power += e.dissipation_power;
   }
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3 fg = inertia_[i].mass * gravity_;

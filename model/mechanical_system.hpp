@@ -18,13 +18,15 @@ namespace fiberdem {
 struct Forces {
   std::vector<Vec3> force;
   std::vector<Vec3> torque;
-  double dissipation_power = 0.0;  ///< W, >= 0: dissipated by damping and friction
-  double external_power = 0.0;     ///< W: power of loads and gravity on the bodies
+  double dissipation_power = 0.0;       ///< W, >= 0: dissipated by damping and friction
+  double bond_dissipation_power = 0.0;  ///< W, >= 0: the part of it in bond damping
+  double external_power = 0.0;          ///< W: power of loads and gravity on the bodies
 
   void reset(std::size_t n) {
     force.assign(n, Vec3::Zero());
     torque.assign(n, Vec3::Zero());
     dissipation_power = 0.0;
+    bond_dissipation_power = 0.0;
     external_power = 0.0;
   }
 };

@@ -1,7 +1,7 @@
 # One gtest binary for the core (no PETSc here: it adds 0.4 s to every start).
 file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 add_executable(fiberdem_tests ${test_sources})
-target_link_libraries(fiberdem_tests PRIVATE fiberdem_verification fiberdem_app fiberdem_analysis
+target_link_libraries(fiberdem_tests PRIVATE fiberdem_verification fiberdem_sweep fiberdem_app fiberdem_analysis
                       GTest::gtest_main fiberdem_warnings)
 target_compile_definitions(fiberdem_tests PRIVATE FIBERDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 include(GoogleTest)
@@ -17,3 +17,11 @@ add_test(NAME smoke_cases
          COMMAND ${FIBERDEM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/smoke_cases.py
                  $<TARGET_FILE:fiberdem> ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/smoke)
 set_tests_properties(smoke_cases PROPERTIES TIMEOUT 900)
+
+# Sweeps through the executable: resume and failures, two launcher ranks, a tiny impact sweep.
+foreach(part resume ranks impact)
+  add_test(NAME sweep_${part}
+           COMMAND ${FIBERDEM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/sweep_cases.py
+                   $<TARGET_FILE:fiberdem> ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/sweep-tests ${part})
+  set_tests_properties(sweep_${part} PROPERTIES TIMEOUT 600)
+endforeach()

@@ -5,6 +5,7 @@
 #include "analysis/waves_command.hpp"
 #include "app/impact_run.hpp"
 #include "app/run_command.hpp"
+#include "sweep/sweep_command.hpp"
 #include "verification/verify_command.hpp"
 #ifdef FIBERDEM_HAVE_BENCH
 #include "bench/bench_command.hpp"
@@ -35,6 +36,18 @@ int main(int argc, char** argv) {
   pack_cmd->add_option("--set", pack.overrides, "Override a case key, as for run")->take_all();
   pack_cmd->add_flag("-q,--quiet", pack.quiet, "No progress output");
 
+  fiberdem::SweepOptions sweep;
+  auto* sweep_cmd = app.add_subcommand(
+      "sweep", "Run every point of a sweep file (base case x varied keys); resumes; mpirun-aware");
+  sweep_cmd->add_option("sweep", sweep.file, "Sweep file (TOML)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  sweep_cmd->add_flag("--collect", sweep.collect,
+                      "Only gather sweep.csv and the plots from the finished points");
+  sweep_cmd->add_flag("--dry-run", sweep.dry_run, "List this rank's points, run nothing");
+  sweep_cmd->add_option("-j,--jobs", sweep.jobs,
+                        "Runs at a time on this rank (default: [sweep] jobs, else cores/threads)");
+
   fiberdem::VerifyOptions verify;
   auto* verify_cmd =
       app.add_subcommand("verify", "Run the verification benchmarks and write a report");
@@ -62,6 +75,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   if (*run_cmd) return fiberdem::run_command(run);
   if (*pack_cmd) return fiberdem::pack_command(pack);
+  if (*sweep_cmd) return fiberdem::sweep_command(sweep);
   if (*verify_cmd) return fiberdem::verify_command(verify);
   if (*waves_cmd) return fiberdem::waves_command(waves);
 #ifdef FIBERDEM_HAVE_BENCH
