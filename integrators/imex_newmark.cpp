@@ -8,6 +8,7 @@
 
 #include "integrators/bond_newton_matrix.hpp"
 #include "integrators/dense_output.hpp"
+#include "integrators/one_step_loop.hpp"
 
 namespace fiberdem {
 
@@ -77,27 +78,9 @@ class ImexNewmarkIntegrator final : public Integrator {
   }
 
   void advance_to(double t_out) override {
-    while (t_ < t_out) {
-      double cap = cap_;
-      if (system_.has_explicit_forces()) {
-        const double limit = system_.explicit_step_limit(state_);
-        if (limit < cap) {
-          cap = limit;
-          ++stats_.stability_limited_steps;
-        }
-      }
-      if (!std::isfinite(cap)) cap = t_out - t_;  // nothing to resolve before the output
-      // Within round-off of the output: landed (a whole extra step would only add round-off).
-      if (t_out - t_ <= 1e-9 * cap) {
-        t_ = t_out;
-        sampler_.start_step(state_, t_, ledger_, accelerations());
-        break;
-      }
-      sampler_.start_step(state_, t_, ledger_, accelerations());
-      step(choose_step(cap));
-    }
-    // Dense output (dense_output.hpp): the sample at t_out lies in the last step.
-    sampler_.sample(state_, t_, accelerations(), ledger_, t_out);
+    advance_one_step_method(
+        t_out, cap_, system_, state_, t_, ledger_, sampler_, stats_,
+        [this] { return accelerations(); }, [this](double h) { step(choose_step(h)); });
   }
 
  private:

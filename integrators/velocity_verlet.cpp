@@ -1,6 +1,7 @@
 #include "velocity_verlet.hpp"
 
 #include "integrators/dense_output.hpp"
+#include "integrators/one_step_loop.hpp"
 
 #include <fmt/format.h>
 #include <algorithm>
@@ -113,27 +114,9 @@ std::vector<Vec3> VelocityVerletIntegrator::accelerations() const {
 
 void VelocityVerletIntegrator::advance_to(double t_out) {
   if (!(t_out > sampler_.t_output)) return;
-  while (t_ < t_out) {
-    double h = dt_;
-    if (system_.has_explicit_forces()) {
-      const double limit = system_.explicit_step_limit(state_);
-      if (limit < h) {
-        h = limit;
-        ++stats_.stability_limited_steps;
-      }
-    }
-    if (!std::isfinite(h)) h = t_out - t_;  // nothing to resolve before the output
-    // Within round-off of the output: landed (a whole extra step would only add round-off).
-    if (t_out - t_ <= 1e-9 * h) {
-      t_ = t_out;
-      sampler_.start_step(state_, t_, ledger_, accelerations());
-      break;
-    }
-    sampler_.start_step(state_, t_, ledger_, accelerations());
-    step(h);
-  }
-  // Dense output (dense_output.hpp): the sample at t_out lies in the last step.
-  sampler_.sample(state_, t_, accelerations(), ledger_, t_out);
+  advance_one_step_method(
+      t_out, dt_, system_, state_, t_, ledger_, sampler_, stats_,
+      [this] { return accelerations(); }, [this](double h) { step(h); });
 }
 
 }  // namespace fiberdem

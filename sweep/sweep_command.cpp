@@ -14,12 +14,10 @@
 
 namespace fiberdem {
 
-int sweep_command(const SweepOptions& options) {
-  SweepPlan plan;
+int run_sweep(const SweepPlan& plan, const SweepOptions& options) {
   std::vector<PointTask> tasks;
   LauncherRank rank;
   try {
-    plan = read_sweep_file(options.file);
     tasks = prepare_points(plan);
     rank = launcher_rank();
   } catch (const std::exception& e) {
@@ -70,6 +68,17 @@ int sweep_command(const SweepOptions& options) {
       table.finished, table.failed, table.pending, plan.points.size(), plan.dir.string());
   if (sweep_interrupted()) return 130;
   return counts.failed > 0 ? 2 : 0;
+}
+
+int sweep_command(const SweepOptions& options) {
+  SweepPlan plan;
+  try {
+    plan = read_sweep_file(options.file);
+  } catch (const std::exception& e) {
+    std::cerr << "fiberdem: error: " << e.what() << '\n';
+    return 1;
+  }
+  return run_sweep(plan, options);
 }
 
 }  // namespace fiberdem

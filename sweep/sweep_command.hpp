@@ -4,6 +4,8 @@
 
 #include <string>
 
+#include "sweep/sweep_plan.hpp"
+
 namespace fiberdem {
 
 struct SweepOptions {
@@ -16,5 +18,8 @@ struct SweepOptions {
 /// 0: every point of this rank finished; 1: bad sweep file; 2: some point failed; 130: stopped
 /// by a signal.
 int sweep_command(const SweepOptions& options);
+
+/// The same for a plan already read (fiberdem compare runs its points this way).
+int run_sweep(const SweepPlan& plan, const SweepOptions& options);
 
 }  // namespace fiberdem

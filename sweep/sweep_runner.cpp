@@ -237,7 +237,7 @@ SweepCounts run_points(const SweepPlan& plan, const std::vector<PointTask>& task
   auto report = [&](bool force) {
     auto& last = last_report;
     const auto now = std::chrono::steady_clock::now();
-    if (!force && now - last < std::chrono::seconds(15)) return;
+    if (!force && now - last < std::chrono::seconds(60)) return;
     last = now;
     const double wall = std::chrono::duration<double>(now - start).count();
     const int left = static_cast<int>(total) - counts.done - counts.failed - counts.skipped;

@@ -18,8 +18,9 @@ add_test(NAME smoke_cases
                  $<TARGET_FILE:fiberdem> ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/smoke)
 set_tests_properties(smoke_cases PROPERTIES TIMEOUT 900)
 
-# Sweeps through the executable: resume and failures, two launcher ranks, a tiny impact sweep.
-foreach(part resume ranks impact)
+# Sweeps through the executable: resume and failures, two launcher ranks, a tiny impact sweep,
+# the method comparison's references.
+foreach(part resume ranks impact compare)
   add_test(NAME sweep_${part}
            COMMAND ${FIBERDEM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/sweep_cases.py
                    $<TARGET_FILE:fiberdem> ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/sweep-tests ${part})

@@ -5,6 +5,7 @@
 #include "analysis/waves_command.hpp"
 #include "app/impact_run.hpp"
 #include "app/run_command.hpp"
+#include "sweep/compare_command.hpp"
 #include "sweep/sweep_command.hpp"
 #include "verification/verify_command.hpp"
 #ifdef FIBERDEM_HAVE_BENCH
@@ -48,6 +49,17 @@ int main(int argc, char** argv) {
   sweep_cmd->add_option("-j,--jobs", sweep.jobs,
                         "Runs at a time on this rank (default: [sweep] jobs, else cores/threads)");
 
+  fiberdem::SweepOptions compare;
+  auto* compare_cmd = app.add_subcommand(
+      "compare",
+      "Method comparison: a sweep file with [compare]; errors against a reference, cost");
+  compare_cmd->add_option("file", compare.file, "Sweep file with a [compare] table (TOML)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  compare_cmd->add_flag("--collect", compare.collect, "Only compare the finished points");
+  compare_cmd->add_flag("--dry-run", compare.dry_run, "List the points, run nothing");
+  compare_cmd->add_option("-j,--jobs", compare.jobs, "Runs at a time (default: [sweep] jobs)");
+
   fiberdem::VerifyOptions verify;
   auto* verify_cmd =
       app.add_subcommand("verify", "Run the verification benchmarks and write a report");
@@ -73,13 +85,22 @@ int main(int argc, char** argv) {
 #endif
 
   CLI11_PARSE(app, argc, argv);
-  if (*run_cmd) return fiberdem::run_command(run);
-  if (*pack_cmd) return fiberdem::pack_command(pack);
-  if (*sweep_cmd) return fiberdem::sweep_command(sweep);
-  if (*verify_cmd) return fiberdem::verify_command(verify);
-  if (*waves_cmd) return fiberdem::waves_command(waves);
+  // The commands report bad input (exit 1) and solver failures (exit 2) themselves; anything
+  // that still escapes (a file operation after validation, an allocation) is a failure of the
+  // run, exit 2, never std::terminate.
+  try {
+    if (*run_cmd) return fiberdem::run_command(run);
+    if (*pack_cmd) return fiberdem::pack_command(pack);
+    if (*sweep_cmd) return fiberdem::sweep_command(sweep);
+    if (*compare_cmd) return fiberdem::compare_command(compare);
+    if (*verify_cmd) return fiberdem::verify_command(verify);
+    if (*waves_cmd) return fiberdem::waves_command(waves);
 #ifdef FIBERDEM_HAVE_BENCH
-  if (*bench_cmd) return fiberdem::bench_command(bench);
+    if (*bench_cmd) return fiberdem::bench_command(bench);
 #endif
+  } catch (const std::exception& e) {
+    std::cerr << "fiberdem: error: " << e.what() << '\n';
+    return 2;
+  }
   return 1;
 }
