@@ -19,7 +19,7 @@
 
 #include <vector>
 
-#include "verification/beam_benchmarks.hpp"
+#include "verification/benchmark.hpp"
 
 namespace fiberdem::verification {
 

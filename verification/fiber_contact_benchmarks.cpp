@@ -119,11 +119,6 @@ double max_spin(const State& s, int first, int count) {
   return w;
 }
 
-Check relative_check(const RunKey& key, const std::string& quantity, double value, double reference,
-                     double tolerance) {
-  return make_check(key, quantity, value, reference, (value - reference) / reference, tolerance);
-}
-
 void finish(Runner& runner, const RunKey& key, const SimulationResult& r, double time_unit,
             std::vector<Check> checks) {
   const bool ok = record_run(runner, key, r, time_unit, checks);
@@ -288,7 +283,7 @@ void parallel_elements(const Grid& grid, Runner& runner) {
     set_method(spec, job.method, delta, v, f.radius);
     BuiltModel model = build_model(spec);
     const SimulationResult r = simulate(spec, model);
-    const RunKey key{name, fmt::format("{:g}", angle), job.E_b, job.method, 1};
+    const RunKey key{name, trimmed(angle), job.E_b, job.method, 1};
     const double e = (r.final_state.v[1] - r.final_state.v[0]).y() / v;
     const double spin = max_spin(r.final_state, 0, 2) * 0.5 * l / v;
     std::vector<Check> checks;

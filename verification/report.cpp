@@ -65,16 +65,24 @@ std::string num(double v, const char* spec = "{:.6g}") {
   return std::isfinite(v) ? fmt::format(fmt::runtime(spec), v) : std::string("n/a");
 }
 
+/// The tolerance column of a judged check.
 std::string tolerance_text(const Check& c) {
-  switch (c.criterion) {
-    case Criterion::error_at_most:
-      return fmt::format("<= {:.3g}", c.tolerance);
-    case Criterion::value_at_least:
-      return fmt::format(">= {:.3g}", c.tolerance);
-    case Criterion::report_only:
-      return "report";
-  }
-  return "";
+  return fmt::format("{} {:.3g}",
+                     c.criterion == Criterion::value_at_least ? ">=" : "<=", c.tolerance);
+}
+
+/// passed, failed or reported (report_only: not judged).
+const char* status_text(const Check& c) {
+  return !c.judged() ? "reported" : c.passed ? "passed" : "failed";
+}
+
+/// Checks of `benchmark` (all: "") with `status` (any: "").
+int count_checks(const std::vector<Check>& checks, const std::string& benchmark,
+                 const std::string& status) {
+  return static_cast<int>(std::count_if(checks.begin(), checks.end(), [&](const Check& c) {
+    return (benchmark.empty() || c.key.benchmark == benchmark) &&
+           (status.empty() || status == status_text(c));
+  }));
 }
 
 std::string utc_now() {
@@ -145,7 +153,7 @@ Check make_check(const RunKey& key, std::string quantity, double value, double r
       c.passed = std::isfinite(value) && value >= tolerance;
       break;
     case Criterion::report_only:
-      c.passed = true;
+      c.passed = false;
       break;
   }
   return c;
@@ -183,14 +191,17 @@ void Report::add_note(const std::string& benchmark, const std::string& text) {
 
 int Report::passed() const {
   std::lock_guard lock(mutex_);
-  return static_cast<int>(
-      std::count_if(checks_.begin(), checks_.end(), [](const Check& c) { return c.passed; }));
+  return count_checks(checks_, "", "passed");
 }
 
 int Report::failed() const {
   std::lock_guard lock(mutex_);
-  return static_cast<int>(
-      std::count_if(checks_.begin(), checks_.end(), [](const Check& c) { return !c.passed; }));
+  return count_checks(checks_, "", "failed");
+}
+
+int Report::reported() const {
+  std::lock_guard lock(mutex_);
+  return count_checks(checks_, "", "reported");
 }
 
 std::vector<std::string> Report::benchmark_order() const {
@@ -257,13 +268,10 @@ void Report::write(const std::string& dir_name, const std::string& mode, double 
   const std::vector<Check> checks = sorted_checks();
   std::vector<RunRecord> runs = runs_;
   sort_by_key(runs, benchmarks, &run_key, &run_group);
-  const auto n_passed =
-      std::count_if(checks.begin(), checks.end(), [](const Check& c) { return c.passed; });
-  const auto n_failed = static_cast<long>(checks.size()) - n_passed;
 
   {
     std::ofstream f(dir / "checks.csv");
-    f << "benchmark,label,E_b,method,n,quantity,value,reference,error,tolerance,criterion,passed,"
+    f << "benchmark,label,E_b,method,n,quantity,value,reference,error,tolerance,criterion,status,"
          "note\n";
     for (const Check& c : checks) {
       const char* crit = c.criterion == Criterion::error_at_most    ? "abs_error_at_most"
@@ -272,8 +280,7 @@ void Report::write(const std::string& dir_name, const std::string& mode, double 
       f << fmt::format("{},{},{:g},{},{},{},{:.10g},{:.10g},{:.6g},{:g},{},{},{}\n",
                        csv_field(c.key.benchmark), csv_field(c.key.label), c.key.E_b,
                        csv_field(c.key.method), c.key.n, csv_field(c.quantity), c.value,
-                       c.reference, c.error, c.tolerance, crit, c.passed ? "true" : "false",
-                       csv_field(c.note));
+                       c.reference, c.error, c.tolerance, crit, status_text(c), csv_field(c.note));
     }
   }
   for (const Curve& c : curves_) write_curve(dir, c);
@@ -285,40 +292,44 @@ void Report::write(const std::string& dir_name, const std::string& mode, double 
                     mode, threads, wall_time);
   if (!preamble_.empty()) md << preamble_ << "\n\n";
 
-  md << "## Summary\n\n| benchmark | checks | passed | failed |\n|---|---|---|---|\n";
-  for (const std::string& b : benchmarks) {
-    long total = 0, ok = 0;
-    for (const Check& c : checks)
-      if (c.key.benchmark == b) {
-        ++total;
-        ok += c.passed;
-      }
-    md << fmt::format("| {} | {} | {} | {} |\n", b, total, ok, total - ok);
-  }
+  md << "## Summary\n\nReported-only checks are shown for information and not judged.\n\n"
+        "| benchmark | checks | passed | failed | reported only |\n|---|---|---|---|---|\n";
+  for (const std::string& b : benchmarks)
+    md << fmt::format("| {} | {} | {} | {} | {} |\n", b, count_checks(checks, b, ""),
+                      count_checks(checks, b, "passed"), count_checks(checks, b, "failed"),
+                      count_checks(checks, b, "reported"));
   md << '\n';
 
   for (const std::string& b : benchmarks) {
     md << "## " << b << "\n\n";
     for (const auto& [nb, text] : notes_)
       if (nb == b) md << text << "\n\n";
-    const bool any_note = std::any_of(checks.begin(), checks.end(), [&](const Check& c) {
-      return c.key.benchmark == b && !c.note.empty();
-    });
-    md << "| case | E_b | method | n | quantity | value | reference | error | tolerance | ok |"
-       << (any_note ? " note |" : "") << "\n|---|---|---|---|---|---|---|---|---|---|"
-       << (any_note ? "---|" : "") << '\n';
-    for (const Check& c : checks) {
-      if (c.key.benchmark != b) continue;
-      const bool order = check_group(c) == 1;
-      md << fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |", md_cell(c.key.label),
-                        format_modulus(c.key.E_b), c.key.method, c.key.n, md_cell(c.quantity),
-                        num(c.value, order ? "{:.2f}" : "{:.6g}"), order ? "" : num(c.reference),
-                        order ? "" : num(c.error, "{:.2e}"), tolerance_text(c),
-                        c.passed ? "pass" : "**FAIL**");
-      if (any_note) md << ' ' << md_cell(c.note) << " |";
+    // The judged checks, then the report-only ones in a table of their own.
+    for (const bool judged : {true, false}) {
+      std::vector<const Check*> rows;
+      for (const Check& c : checks)
+        if (c.key.benchmark == b && c.judged() == judged) rows.push_back(&c);
+      if (rows.empty()) continue;
+      const bool any_note =
+          std::any_of(rows.begin(), rows.end(), [](const Check* c) { return !c->note.empty(); });
+      if (!judged) md << "Reported only (not judged):\n\n";
+      md << "| case | E_b | method | n | quantity | value | reference | error |"
+         << (judged ? " tolerance | ok |" : "") << (any_note ? " note |" : "")
+         << "\n|---|---|---|---|---|---|---|---|" << (judged ? "---|---|" : "")
+         << (any_note ? "---|" : "") << '\n';
+      for (const Check* c : rows) {
+        const bool order = check_group(*c) == 1;
+        md << fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} |", md_cell(c->key.label),
+                          format_modulus(c->key.E_b), c->key.method, c->key.n, md_cell(c->quantity),
+                          num(c->value, order ? "{:.2f}" : "{:.6g}"),
+                          order ? "" : num(c->reference), order ? "" : num(c->error, "{:.2e}"));
+        if (judged)
+          md << fmt::format(" {} | {} |", tolerance_text(*c), c->passed ? "pass" : "**FAIL**");
+        if (any_note) md << ' ' << md_cell(c->note) << " |";
+        md << '\n';
+      }
       md << '\n';
     }
-    md << '\n';
     for (const Curve& c : curves_)
       if (c.name.rfind(b, 0) == 0 && std::filesystem::exists(dir / (c.name + ".png")))
         md << fmt::format("![{0}]({0}.png)\n\n", c.name);
@@ -371,7 +382,9 @@ void Report::write(const std::string& dir_name, const std::string& mode, double 
                       r.rhs_evaluations, r.jacobian_evaluations,
                       r.failed ? "**failed**: " + md_cell(r.error) : std::string("ok"));
   md << "\n## Plots\n\n" << plot_status << ".\n\n";
-  md << fmt::format("**{} passed, {} failed**\n", n_passed, n_failed);
+  md << fmt::format("**{} passed, {} failed, {} reported only (not judged)**\n",
+                    count_checks(checks, "", "passed"), count_checks(checks, "", "failed"),
+                    count_checks(checks, "", "reported"));
 }
 
 }  // namespace fiberdem::verification

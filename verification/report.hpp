@@ -19,11 +19,11 @@ struct RunKey {
   int n = 0;  ///< elements
 };
 
-/// How a check passes.
+/// How a check is judged.
 enum class Criterion {
   error_at_most,   ///< |error| <= tolerance
   value_at_least,  ///< value >= tolerance (convergence orders)
-  report_only,     ///< always passes; shown for information
+  report_only,     ///< not judged: shown for information, counted apart from passed and failed
 };
 
 struct Check {
@@ -34,11 +34,14 @@ struct Check {
   double error = 0.0;
   double tolerance = 0.0;
   Criterion criterion = Criterion::error_at_most;
-  bool passed = false;
+  bool passed = false;  ///< the criterion held; always false for report_only
   std::string note;
+  bool judged() const { return criterion != Criterion::report_only; }
+  bool failed() const { return judged() && !passed; }
 };
 
-/// Builds a check and evaluates `passed` from the criterion (non-finite values fail).
+/// Builds a check and evaluates `passed` from the criterion (non-finite values fail; report_only
+/// checks are not judged and never pass).
 Check make_check(const RunKey& key, std::string quantity, double value, double reference,
                  double error, double tolerance, Criterion criterion = Criterion::error_at_most);
 
@@ -83,8 +86,10 @@ class Report {
   /// A paragraph shown under the benchmark's heading (reference used, model corrections).
   void add_note(const std::string& benchmark, const std::string& text);
 
+  /// Judged checks that passed and that failed, and the report_only ones.
   int passed() const;
   int failed() const;
+  int reported() const;
 
   /// Writes everything into `dir` (created). Plotting failures are reported in report.md, not
   /// returned. `wall_time` is the whole suite's, `mode` names the matrix (quick or full).

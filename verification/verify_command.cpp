@@ -10,11 +10,22 @@
 #include <thread>
 
 #include "verification/beam_benchmarks.hpp"
+#include "verification/benchmark.hpp"
 #include "verification/contact_benchmarks.hpp"
 #include "verification/fiber_contact_benchmarks.hpp"
 #include "verification/report.hpp"
 
 namespace fiberdem {
+
+namespace {
+
+/// The console's last line; report-only checks are neither passed nor failed.
+std::string summary(int passed, int failed, int reported) {
+  return fmt::format("verify: {} passed, {} failed, {} reported only (not judged)\n", passed,
+                     failed, reported);
+}
+
+}  // namespace
 
 int verify_command(const VerifyOptions& options) {
   using namespace verification;
@@ -69,12 +80,11 @@ int verify_command(const VerifyOptions& options) {
     report.write(options.report_dir, options.quick ? "quick" : "full", wall, threads);
   } catch (const std::exception& e) {
     std::cerr << "fiberdem verify: writing the report failed: " << e.what() << '\n';
-    std::cout << fmt::format("verify: {} passed, {} failed\n", report.passed(),
-                             report.failed() + 1);
+    std::cout << summary(report.passed(), report.failed() + 1, report.reported());
     return 1;
   }
   const int failed = report.failed();
-  std::cout << fmt::format("verify: {} passed, {} failed\n", report.passed(), failed);
+  std::cout << summary(report.passed(), failed, report.reported());
   std::cerr << fmt::format("fiberdem verify: report in {} ({:.1f} s)\n", options.report_dir, wall);
   return failed == 0 && selected > 0 ? 0 : 1;
 }
