@@ -81,16 +81,22 @@ def figure(rows, x_key, others, metrics, path, title):
     nrows = math.ceil(len(metrics) / cols)
     fig, axes = plt.subplots(nrows, cols, figsize=(4.2 * cols, 3.3 * nrows), squeeze=False)
     for ax, (metric, ylabel) in zip(axes.flat, metrics):
-        for label, pts in grouped(rows, x_key, others, metric).items():
+        lines = grouped(rows, x_key, others, metric)
+        for label, pts in lines.items():
             x, m, s = [p[0] for p in pts], [p[1] for p in pts], [p[2] for p in pts]
             ax.errorbar(x, m, yerr=s, marker="o", capsize=3, label=label or None)
-        axis_scale(ax, rows, x_key)
+        if not lines:
+            ax.text(0.5, 0.5, "undefined at every point\n(see sweep.json)", ha="center",
+                    va="center", transform=ax.transAxes, color="gray")
+        else:
+            axis_scale(ax, rows, x_key)
         ax.set_xlabel(LABELS.get(short(x_key), short(x_key)))
         ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3)
     for ax in list(axes.flat)[len(metrics):]:
         ax.set_visible(False)
-    handles, labels = axes.flat[0].get_legend_handles_labels()
+    handles, labels = max((ax.get_legend_handles_labels() for ax in axes.flat),
+                          key=lambda hl: len(hl[1]))
     if any(labels):
         fig.legend(handles, labels, loc="lower center", ncol=min(4, len(labels)), fontsize=8)
     fig.suptitle(title)

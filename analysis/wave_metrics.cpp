@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <limits>
+
 #include <cmath>
 #include <cstddef>
 #include <stdexcept>
@@ -100,35 +102,38 @@ WaveMetrics wave_metrics(std::span<const double> t, std::span<const double> sour
   const double level = threshold_fraction * m.F_R_peak;
   m.t_S = first_crossing(t, fs, level, "source");
   m.t_R = first_crossing(t, fr, level, "receiver");
-  if (!(m.t_R > m.t_S)) {
-    throw std::invalid_argument(fmt::format(
-        "wave metrics: receiver arrival t_R = {:.9g} s is not after source arrival t_S = {:.9g} s"
-        "; v_w is undefined",
+  // A speed whose two times are out of order is undefined (NaN, with the reason); the peaks,
+  // arrival times and alpha stand regardless.
+  constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+  m.v_w = m.t_R > m.t_S ? H / (m.t_R - m.t_S) : nan;
+  if (!(m.t_R > m.t_S))
+    m.undefined.push_back(fmt::format(
+        "receiver arrival t_R = {:.9g} s is not after source arrival t_S = {:.9g} s; v_w is "
+        "undefined",
         m.t_R, m.t_S));
-  }
-  if (!(m.t_R_peak > m.t_S_peak)) {
-    throw std::invalid_argument(fmt::format(
-        "wave metrics: receiver peak time t_R_peak = {:.9g} s is not after source peak time "
-        "t_S_peak = {:.9g} s; v_pk is undefined",
-        m.t_R_peak, m.t_S_peak));
-  }
-  m.v_w = H / (m.t_R - m.t_S);
-  m.v_pk = H / (m.t_R_peak - m.t_S_peak);
+  m.v_pk = m.t_R_peak > m.t_S_peak ? H / (m.t_R_peak - m.t_S_peak) : nan;
+  if (!(m.t_R_peak > m.t_S_peak))
+    m.undefined.push_back(
+        fmt::format("receiver peak time t_R_peak = {:.9g} s is not after source peak time "
+                    "t_S_peak = {:.9g} s; v_pk is undefined",
+                    m.t_R_peak, m.t_S_peak));
   m.alpha = (m.F_S_peak - m.F_R_peak) / m.F_S_peak;
   return m;
 }
 
 nlohmann::json to_json(const WaveMetrics& m) {
-  return {{"t_S", m.t_S},
-          {"t_R", m.t_R},
-          {"t_S_peak", m.t_S_peak},
-          {"t_R_peak", m.t_R_peak},
-          {"F_S_peak", m.F_S_peak},
-          {"F_R_peak", m.F_R_peak},
-          {"H", m.H},
-          {"v_w", m.v_w},
-          {"v_pk", m.v_pk},
-          {"alpha", m.alpha}};
+  const auto number = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nullptr; };
+  return {{"t_S", number(m.t_S)},
+          {"t_R", number(m.t_R)},
+          {"t_S_peak", number(m.t_S_peak)},
+          {"t_R_peak", number(m.t_R_peak)},
+          {"F_S_peak", number(m.F_S_peak)},
+          {"F_R_peak", number(m.F_R_peak)},
+          {"H", number(m.H)},
+          {"v_w", number(m.v_w)},
+          {"v_pk", number(m.v_pk)},
+          {"alpha", number(m.alpha)},
+          {"undefined", m.undefined}};
 }
 
 }  // namespace fiberdem

@@ -21,6 +21,8 @@
 
 #include <nlohmann/json.hpp>
 #include <span>
+#include <string>
+#include <vector>
 
 namespace fiberdem {
 
@@ -35,6 +37,8 @@ struct WaveMetrics {
   double v_w = 0;       ///< wave-front speed H / (t_R - t_S), m/s
   double v_pk = 0;      ///< peak speed H / (t_R_peak - t_S_peak), m/s
   double alpha = 0;     ///< peak attenuation (F_S_peak - F_R_peak) / F_S_peak
+  /// Why v_w or v_pk is NaN: one message per undefined speed, naming the two times.
+  std::vector<std::string> undefined;
 };
 
 /// Computes the metrics above from samples t[i], source[i], receiver[i] (s, N, N; equal sizes).
@@ -42,14 +46,15 @@ struct WaveMetrics {
 /// Throws std::invalid_argument, with a message naming the cause, for: fewer than 2 samples,
 /// unequal sizes, time not strictly increasing, a non-finite value, H <= 0 (or non-finite), a
 /// bad threshold_fraction, a receiver peak <= 0 (no signal), a record that never reaches the
-/// level (naming the signal and the level), and t_R <= t_S or t_R_peak <= t_S_peak (the speeds
-/// are then undefined; the message names both times).
+/// level (naming the signal and the level). t_R <= t_S or t_R_peak <= t_S_peak (in a bed only
+/// a few fibers high, or a record that ends before the peaks) leave v_w or v_pk NaN, with the
+/// reason in `undefined`; the other metrics stand.
 WaveMetrics wave_metrics(std::span<const double> t, std::span<const double> source,
                          std::span<const double> receiver, double H,
                          double threshold_fraction = 0.2);
 
 /// One JSON object with exactly the keys t_S, t_R, t_S_peak, t_R_peak, F_S_peak, F_R_peak, H,
-/// v_w, v_pk, alpha (SI units as above).
+/// v_w, v_pk, alpha (SI units as above; null for NaN) and undefined (the reasons, a list).
 nlohmann::json to_json(const WaveMetrics& m);
 
 }  // namespace fiberdem

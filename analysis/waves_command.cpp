@@ -22,6 +22,8 @@ int waves_command(const WavesOptions& options) {
       // Name the file: the metrics themselves only see numbers.
       throw std::invalid_argument(options.file + ": " + e.what());
     }
+    for (const std::string& why : m.undefined)
+      std::cerr << "fiberdem: warning: " << options.file << ": " << why << '\n';
     std::cout << to_json(m).dump(2) << '\n';
     return 0;
   } catch (const std::exception& e) {

@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <numbers>
 #include <optional>
 #include <set>
@@ -59,6 +60,11 @@ std::optional<Packing> obtain_packing(const CaseSpec& spec, OutputDirectory& out
     exit_code = 1;
   }
   return std::nullopt;
+}
+
+/// A JSON number, or NaN for null (an undefined metric).
+double number(const json& v) {
+  return v.is_number() ? v.get<double>() : std::numeric_limits<double>::quiet_NaN();
 }
 
 /// Where the impact energy went by the end of the record, each over the ball's kinetic energy
@@ -187,6 +193,8 @@ int impact_run(const CaseSpec& spec, const RunCommandOptions& options) {
     const WaveMetrics w = wave_metrics(first(t), first(source), first(receiver),
                                        impact_height(result, packing->floor_z));
     extra["waves"] = to_json(w);
+    for (const std::string& why : w.undefined)
+      std::cerr << "fiberdem: warning: wave metrics: " << why << '\n';
     extra["waves"]["window_end"] = t[window - 1];
   } catch (const std::exception& e) {
     extra["waves"] = {{"error", e.what()}};
@@ -238,9 +246,8 @@ int impact_run(const CaseSpec& spec, const RunCommandOptions& options) {
       std::cerr << fmt::format(
           "[fiberdem] F_S^p = {:.4g} N, F_R^p = {:.4g} N, v_w = {:.4g} m/s, v_pk = {:.4g} m/s, "
           "alpha = {:.3f}; chain {} fibers (Eq. 5: {:.3g}); phi = {:.3f}\n",
-          w["F_S_peak"].get<double>(), w["F_R_peak"].get<double>(), w["v_w"].get<double>(),
-          w["v_pk"].get<double>(), w["alpha"].get<double>(), before.length(),
-          chain.value("eq5", 0.0), phi);
+          number(w["F_S_peak"]), number(w["F_R_peak"]), number(w["v_w"]), number(w["v_pk"]),
+          number(w["alpha"]), before.length(), chain.value("eq5", 0.0), phi);
     std::cerr << fmt::format("[fiberdem] done in {:.2f} s wall, {} steps; results in {}/\n",
                              result.wall_time, result.stats.steps, out.final_path().string());
   }

@@ -42,7 +42,18 @@ json case_json(const CaseSpec& c) {
   json integ = {{"method", c.integrator.method},
                 {"linear_solver", c.integrator.linear_solver},
                 {"rtol", c.integrator.rtol},
-                {"safety", c.integrator.safety}};
+                {"safety", c.integrator.safety},
+                {"contact_fraction", c.integrator.contact_fraction}};
+  // Absolute tolerances as given; unset ones are derived (summary.json "integrator.atol" has
+  // the resolved values).
+  json atol = json::object();
+  const AbsoluteTolerances& a = c.integrator.atol;
+  for (const auto& [name, v] : {std::pair{"position", a.position},
+                                {"orientation", a.orientation},
+                                {"velocity", a.velocity},
+                                {"angular_velocity", a.angular_velocity}})
+    if (v) atol[name] = *v;
+  integ["atol"] = atol;
   if (c.integrator.dt) integ["dt"] = *c.integrator.dt;
   if (c.integrator.max_step) integ["max_step"] = *c.integrator.max_step;
   if (c.integrator.order) integ["order"] = *c.integrator.order;
@@ -59,6 +70,30 @@ json case_json(const CaseSpec& c) {
                                      : f.clamp == Clamp::end ? "end"
                                                              : "none"},
                            {"velocity", vec(f.velocity)}});
+  j["spheres"] = json::array();
+  for (const SphereSpec& sp : c.spheres)
+    j["spheres"].push_back({{"material", sp.material},
+                            {"radius", sp.radius},
+                            {"position", vec(sp.position)},
+                            {"velocity", vec(sp.velocity)},
+                            {"angular_velocity", vec(sp.angular_velocity)},
+                            {"fixed", sp.fixed}});
+  j["planes"] = json::array();
+  for (const PlaneSpec& pl : c.planes) {
+    json plane = {{"name", pl.name},
+                  {"point", vec(pl.point)},
+                  {"normal", vec(pl.normal)},
+                  {"material", pl.material}};
+    if (pl.mass) plane["mass"] = *pl.mass;
+    j["planes"].push_back(plane);
+  }
+  j["cylinders"] = json::array();
+  for (const CylinderSpec& cy : c.cylinders)
+    j["cylinders"].push_back({{"name", cy.name},
+                              {"point", vec(cy.point)},
+                              {"axis", vec(cy.axis)},
+                              {"radius", cy.radius},
+                              {"material", cy.material}});
   j["loads"] = json::array();
   for (const LoadSpec& l : c.loads)
     j["loads"].push_back({{"fiber", l.fiber},

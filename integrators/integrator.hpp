@@ -44,7 +44,9 @@
 namespace fiberdem {
 
 /// Absolute tolerances per kind of unknown; the ODE state has separate ones so that the stiff,
-/// tiny bond vibrations are not resolved needlessly (see notes/sundials-on-debian.md §3).
+/// tiny bond vibrations are not resolved needlessly: a velocity tolerance below the velocity of
+/// a position-tolerance-sized vibration at the highest bond frequency makes BDF track modes that
+/// carry no energy worth resolving (measured on a stiff chain: about 10x the steps).
 struct Tolerances {
   double position = 0.0;          ///< m
   double orientation = 0.0;       ///< quaternion components (~ rad / 2)

@@ -241,10 +241,13 @@ SweepCounts run_points(const SweepPlan& plan, const std::vector<PointTask>& task
     last = now;
     const double wall = std::chrono::duration<double>(now - start).count();
     const int left = static_cast<int>(total) - counts.done - counts.failed - counts.skipped;
+    // Work units left: points and packings not yet finished, at the mean time of a finished one.
+    int units = left;
+    for (const auto& [id, state] : packs) units += state == Pack::todo || state == Pack::running;
     const std::string eta = finished_here > 0
-                                ? "ETA ~" + duration_text(finished_wall / finished_here * left /
-                                                          std::max(1, std::min(jobs, left)))
-                                : "ETA after the first point";
+                                ? "ETA ~" + duration_text(finished_wall / finished_here * units /
+                                                          std::max(1, std::min(jobs, units)))
+                                : "ETA after the first packing or point";
     progress << fmt::format(
         "[fiberdem sweep] {}{} of {} points done ({} earlier), {} running, {} failed; wall {}, "
         "{}\n",
@@ -255,24 +258,10 @@ SweepCounts run_points(const SweepPlan& plan, const std::vector<PointTask>& task
   report(true);
 
   while (true) {
-    // Start what can start: packings first (points wait for them), then points in order.
+    // Start what can start: points whose packing is ready, in order (results come early),
+    // else the next packing.
     while (!sweep_interrupted() && static_cast<int>(pool.running()) < jobs) {
       bool launched = false;
-      for (const std::string& id : pack_order) {
-        if (packs[id] != Pack::todo) continue;
-        const std::size_t i = pack_point.at(id);
-        std::vector<std::string> argv{exe.string(), "pack", plan.base.string(), "--set"};
-        argv.insert(argv.end(), tasks[i].packing_overrides.begin(),
-                    tasks[i].packing_overrides.end());
-        job_pack.push_back(id);
-        job_point.push_back(i);
-        pool.start(static_cast<int>(job_pack.size() - 1),
-                   {argv, env, plan.dir / "logs" / ("pack-" + id + ".log")});
-        packs[id] = Pack::running;
-        launched = true;
-        break;
-      }
-      if (launched) continue;
       for (std::size_t k = next; k < pending.size(); ++k) {
         if (started[k]) continue;
         const std::size_t i = pending[k];
@@ -299,6 +288,21 @@ SweepCounts run_points(const SweepPlan& plan, const std::vector<PointTask>& task
         break;
       }
       while (next < pending.size() && started[next]) ++next;
+      if (launched) continue;
+      for (const std::string& id : pack_order) {
+        if (packs[id] != Pack::todo) continue;
+        const std::size_t i = pack_point.at(id);
+        std::vector<std::string> argv{exe.string(), "pack", plan.base.string(), "--set"};
+        argv.insert(argv.end(), tasks[i].packing_overrides.begin(),
+                    tasks[i].packing_overrides.end());
+        job_pack.push_back(id);
+        job_point.push_back(i);
+        pool.start(static_cast<int>(job_pack.size() - 1),
+                   {argv, env, plan.dir / "logs" / ("pack-" + id + ".log")});
+        packs[id] = Pack::running;
+        launched = true;
+        break;
+      }
       if (!launched) break;
     }
     if (pool.running() == 0) break;  // all started and ended (or interrupted, or blocked)
@@ -319,6 +323,7 @@ SweepCounts run_points(const SweepPlan& plan, const std::vector<PointTask>& task
         packs[id] = Pack::ready;
         pack_wall[id] = ended->wall_s;
         finished_wall += ended->wall_s;
+        ++finished_here;
       } else {
         packs[id] = Pack::failed;
         pack_error[id] = failure_message(log) + " (" + log.string() + ")";

@@ -154,7 +154,7 @@ TEST(WaveMetrics, JsonHasExactlyTheDocumentedKeys) {
   std::set<std::string> keys;
   for (const auto& [key, value] : j.items()) keys.insert(key);
   EXPECT_EQ(keys, (std::set<std::string>{"t_S", "t_R", "t_S_peak", "t_R_peak", "F_S_peak",
-                                         "F_R_peak", "H", "v_w", "v_pk", "alpha"}));
+                                         "F_R_peak", "H", "v_w", "v_pk", "alpha", "undefined"}));
   EXPECT_EQ(j["v_w"].get<double>(), m.v_w);
   EXPECT_EQ(j["alpha"].get<double>(), m.alpha);
 }
@@ -203,23 +203,35 @@ TEST(WaveMetrics, SourceNeverReachingTheLevelNamesSignalAndLevel) {
   EXPECT_TRUE(contains(what, "source force never reaches the arrival level 0.8 N")) << what;
 }
 
-TEST(WaveMetrics, ReceiverBeforeSourceNamesTheTimes) {
+TEST(WaveMetrics, ReceiverBeforeSourceLeavesVwUndefinedAndNamesTheTimes) {
   const Record rec;
   // Swapped roles: the "receiver" pulse comes first.
-  const std::string what =
-      error_of([&] { wave_metrics(rec.t, rec.receiver, rec.source, Record::H); });
-  EXPECT_TRUE(contains(what, "t_R =") && contains(what, "t_S =") && contains(what, "undefined"))
-      << what;
+  const WaveMetrics m = wave_metrics(rec.t, rec.receiver, rec.source, Record::H);
+  EXPECT_TRUE(std::isnan(m.v_w));
+  EXPECT_TRUE(std::isnan(m.v_pk));
+  ASSERT_EQ(m.undefined.size(), 2u);
+  EXPECT_TRUE(contains(m.undefined[0], "t_R =") && contains(m.undefined[0], "t_S =") &&
+              contains(m.undefined[0], "v_w is undefined"))
+      << m.undefined[0];
+  EXPECT_TRUE(std::isfinite(m.alpha));
+  const nlohmann::json j = to_json(m);
+  EXPECT_TRUE(j.at("v_w").is_null());
+  EXPECT_EQ(j.at("undefined").size(), 2u);
 }
 
-TEST(WaveMetrics, ReceiverPeakBeforeSourcePeakNamesTheTimes) {
+TEST(WaveMetrics, ReceiverPeakBeforeSourcePeakLeavesOnlyVpkUndefined) {
   const std::vector<double> t = {0, 1, 2, 3, 4, 5, 6};
   const std::vector<double> s = {0, 1, 1, 1, 1, 5, 0};  // arrives at 0.4, peaks at 5
   const std::vector<double> r = {0, 0, 2, 0, 0, 0, 0};  // arrives at 1.2, peaks at 2
-  const std::string what = error_of([&] { wave_metrics(t, s, r, 1); });
-  EXPECT_TRUE(contains(what, "t_R_peak = 2 s") && contains(what, "t_S_peak = 5 s") &&
-              contains(what, "v_pk is undefined"))
-      << what;
+  const WaveMetrics m = wave_metrics(t, s, r, 1);
+  EXPECT_TRUE(std::isnan(m.v_pk));
+  EXPECT_NEAR(m.v_w, 1.0 / (1.2 - 0.4), 1e-12);
+  EXPECT_NEAR(m.alpha, (5.0 - 2.0) / 5.0, 1e-12);
+  ASSERT_EQ(m.undefined.size(), 1u);
+  EXPECT_TRUE(contains(m.undefined[0], "t_R_peak = 2 s") &&
+              contains(m.undefined[0], "t_S_peak = 5 s") &&
+              contains(m.undefined[0], "v_pk is undefined"))
+      << m.undefined[0];
 }
 
 /// A fresh folder under the system temp directory per test, removed afterwards.
