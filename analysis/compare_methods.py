@@ -11,9 +11,9 @@ wave's frequency), and compare_<group value>.png (F_R^p error against wall time)
 
 Numerical damping: the amplitude that a method's own step rule takes from an undamped
 oscillation at the frequency f_w that carries the stress wave (the peak of the spectrum of the
-reference's receiver force), per period, at the largest step the run took. Velocity Verlet and
-the imex scheme (Newmark average acceleration for the bonds) are free of amplitude error on a
-linear oscillator; BDF of order q (cvode, ida) and ARKODE's default ESDIRK 3(2)4L[2]SA damp it,
+reference's receiver force), per period, at the run's mean step (duration / steps). Velocity
+Verlet and the imex scheme (Newmark average acceleration for the bonds) are free of amplitude
+error on a linear oscillator; BDF of order q (cvode, ida) and ARKODE's default ESDIRK 3(2)4L[2]SA damp it,
 computed from their stability functions.
 """
 import csv
@@ -59,12 +59,26 @@ def amplification(method, order, z):
     return float("nan")
 
 
+def step_loss(method, order, theta):
+    """1 - |amplification| per step at omega h = theta. Below theta = 0.02 the deficit is under
+    the round-off of |amplification| (1e-16 against 1e-10 or less), so it is extrapolated with
+    the power law through theta = 0.02 and 0.04 (the methods' leading error term)."""
+    loss = lambda x: 1.0 - amplification(method, order, 1j * x)  # noqa: E731
+    if theta >= 0.02:
+        return loss(theta)
+    l1, l2 = loss(0.02), loss(0.04)
+    if not (l1 > 0 and l2 > 0):
+        return 0.0
+    p = math.log(l2 / l1) / math.log(2.0)
+    return l1 * (theta / 0.02) ** p
+
+
 def damping_per_period(method, order, f, h):
     if not (f > 0 and h > 0):
         return float("nan")
-    w = 2 * math.pi * f
-    g = amplification(method, order, 1j * w * h)
-    return 1 - g ** (2 * math.pi / (w * h))
+    theta = 2 * math.pi * f * h
+    steps = 2 * math.pi / theta
+    return -math.expm1(steps * math.log1p(-step_loss(method, order, theta)))
 
 
 def wave_frequency(point_dir):
@@ -140,8 +154,9 @@ def main(directory):
                 summary = json.loads((d / "points" / n / "summary.json").read_text())
                 stats = summary.get("solver_statistics", {})
                 order = int(stats.get("last_order", 2) or 2)
-                row["damping_per_period"] = damping_per_period(method, order, f_w,
-                                                               float(stats.get("max_step", 0)))
+                steps = float(stats.get("steps", 0))
+                mean_step = summary.get("final_time_s", 0) / steps if steps > 0 else 0.0
+                row["damping_per_period"] = damping_per_period(method, order, f_w, mean_step)
                 by_setting.setdefault(row["setting"], []).append(row)
             rows.append(row)
             cells = [row["setting"], role or ""]
@@ -168,7 +183,7 @@ def main(directory):
             f"Each point against the reference of its {group_key}: relative errors of the wave "
             "metrics, the energy-budget error max|energy.balance| / E_s, the cost, and the "
             "numerical damping per period of an undamped oscillation at the wave frequency f_w at "
-            "the run's largest step.", "", "## Reference and check", ""] + agree_lines
+            "the run's mean step.", "", "## Reference and check", ""] + agree_lines
     head += ["", "## Settings within 1 % of the reference's F_R^p at every value, cheapest first",
              ""]
     head += [f"- {s}: total wall {w:.4g} s, worst F_R^p error {100 * e:.3f} %"

@@ -101,7 +101,11 @@ SweepTableCounts write_sweep_table(const SweepPlan& plan, const std::vector<Poin
     json record = read_json_or_null(record_path(plan, p));
     const PointState state = point_state(plan, p, tasks[i]);
     json row{{"point", p.name}};
-    for (const SweepValue& v : p.varied) row["inputs"][v.key] = json::parse(v.toml, nullptr, false);
+    for (const SweepValue& v : p.varied) {
+      // Numbers, booleans and arrays read as JSON; a TOML string ('imex') is its label.
+      json value = json::parse(v.toml, nullptr, false);
+      row["inputs"][v.key] = value.is_discarded() ? json(v.label) : value;
+    }
     std::string status;
     json summary;
     if (state == PointState::finished) {

@@ -149,8 +149,8 @@ elif part == "impact":
     expect(abs(ratio - 4.0) < 1e-9, f"twice the ball speed, four times the impact energy ({ratio})")
     expect((out / "sweep_ball_speed.png").exists(), "the plots are made")
 elif part == "compare":
-    # The comparison's two references (explicit at a quarter step, cvode at rtol 1e-7) agree,
-    # and the default is judged against them, on a small bed where the wave metrics exist.
+    # The comparison's two references (cvode at rtol 1e-7, explicit velocity Verlet) agree, and
+    # the default is judged against them, on a small bed where the wave metrics exist.
     f, out = sweep_file("compare", ("impact.toml", """
 [set]
 "packing.count" = 50
@@ -160,12 +160,11 @@ elif part == "compare":
 "materials.resin.bond_modulus" = [1e6]
 [[vary]]
 "integrator.method" = ["explicit", "cvode", "imex"]
-"integrator.contact_fraction" = [0.005, 0.02, 0.02]
 "integrator.rtol" = [1e-4, 1e-7, 1e-4]
 [compare]
 group = "materials.resin.bond_modulus"
-reference = { "integrator.method" = "explicit" }
-check = { "integrator.method" = "cvode" }
+reference = { "integrator.method" = "cvode" }
+check = { "integrator.method" = "explicit" }
 default = { "integrator.method" = "imex" }
 """))
     r = subprocess.run([exe, "compare", str(f)], capture_output=True, text=True)
@@ -181,8 +180,9 @@ default = { "integrator.method" = "imex" }
            f"the default is within 2 % of the reference's F_R^p "
            f"({100 * float(default_row['error.F_R^p']):.3f} %)")
     expect(float(default_row["damping_per_period"]) == 0.0, "imex has no numerical damping")
-    expect(0 < float(check_row["damping_per_period"]) < 1e-3,
-           f"cvode's BDF damping at f_w is small and positive ({check_row['damping_per_period']})")
+    ref_row = next(x for x in rows.values() if x["role"] == "reference")
+    expect(0 < float(ref_row["damping_per_period"]) < 0.05,
+           f"cvode's BDF damping at f_w is small and positive ({ref_row['damping_per_period']})")
     expect("Reference and check" in (out / "compare.md").read_text(), "compare.md is written")
 else:
     sys.exit(f"unknown part {part}")

@@ -61,8 +61,11 @@ std::vector<Benchmark> beam_benchmarks() {
                grid(kAllModuli, kAllMethods, {20, 40}, {}), Grid{}});
   b.push_back({"euler_buckling", beam_suite::euler_buckling,
                grid(kAllModuli, kAllMethods, {10, 20, 40}, {}), grid({1e10}, {"cvode"}, {20}, {})});
+  // imex too (the default for beds): its mode-1 damping and period are measured here; at its
+  // contact-free step cap (100 explicit bond steps) higher modes and static large deflections
+  // are not yet within the beam benchmarks' tolerances, so it is not in the other grids.
   b.push_back({"numerical_damping", beam_suite::numerical_damping,
-               grid(kAllModuli, kAllMethods, {20}, {}), Grid{}});
+               grid(kAllModuli, {"explicit", "cvode", "ida", "arkode", "imex"}, {20}, {}), Grid{}});
   return b;
 }
 

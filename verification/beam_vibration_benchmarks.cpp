@@ -153,6 +153,7 @@ const std::vector<DampingGuard> kDampingGuards{
     {"cvode", 9.201e-3, 1.4e-2, 7.295e-3, 1.1e-2},
     {"ida", 6.764e-3, 1.1e-2, 6.926e-2, 0.1},
     {"arkode", 1.478e-3, 2.3e-3, 5.980e-4, 9.0e-4},
+    {"imex", 1.933e-3, 2.9e-3, 7.803e-7, 1.2e-6},
 };
 
 const DampingGuard& damping_guard(const std::string& method) {
