@@ -12,6 +12,22 @@
 #include "bench/bench_command.hpp"
 #endif
 
+namespace {
+
+/// `sweep` and `compare` read the same file and take the same options.
+CLI::App* add_sweep_subcommand(CLI::App& app, const char* name, const char* what,
+                               fiberdem::SweepOptions& o) {
+  CLI::App* cmd = app.add_subcommand(name, what);
+  cmd->add_option("file", o.file, "Sweep file (TOML)")->required()->check(CLI::ExistingFile);
+  cmd->add_flag("--collect", o.collect, "Only gather the table and plots from finished points");
+  cmd->add_flag("--dry-run", o.dry_run, "List this rank's points, run nothing");
+  cmd->add_option("-j,--jobs", o.jobs,
+                  "Runs at a time on this rank (default: [sweep] jobs, else cores/threads)");
+  return cmd;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   CLI::App app{"fiberdem: flexible fiber packings under impact (bonded sphero-cylinder DEM)"};
   app.require_subcommand(1);
@@ -37,28 +53,13 @@ int main(int argc, char** argv) {
   pack_cmd->add_option("--set", pack.overrides, "Override a case key, as for run")->take_all();
   pack_cmd->add_flag("-q,--quiet", pack.quiet, "No progress output");
 
-  fiberdem::SweepOptions sweep;
-  auto* sweep_cmd = app.add_subcommand(
-      "sweep", "Run every point of a sweep file (base case x varied keys); resumes; mpirun-aware");
-  sweep_cmd->add_option("sweep", sweep.file, "Sweep file (TOML)")
-      ->required()
-      ->check(CLI::ExistingFile);
-  sweep_cmd->add_flag("--collect", sweep.collect,
-                      "Only gather sweep.csv and the plots from the finished points");
-  sweep_cmd->add_flag("--dry-run", sweep.dry_run, "List this rank's points, run nothing");
-  sweep_cmd->add_option("-j,--jobs", sweep.jobs,
-                        "Runs at a time on this rank (default: [sweep] jobs, else cores/threads)");
-
-  fiberdem::SweepOptions compare;
-  auto* compare_cmd = app.add_subcommand(
-      "compare",
-      "Method comparison: a sweep file with [compare]; errors against a reference, cost");
-  compare_cmd->add_option("file", compare.file, "Sweep file with a [compare] table (TOML)")
-      ->required()
-      ->check(CLI::ExistingFile);
-  compare_cmd->add_flag("--collect", compare.collect, "Only compare the finished points");
-  compare_cmd->add_flag("--dry-run", compare.dry_run, "List the points, run nothing");
-  compare_cmd->add_option("-j,--jobs", compare.jobs, "Runs at a time (default: [sweep] jobs)");
+  fiberdem::SweepOptions sweep, compare;
+  auto* sweep_cmd = add_sweep_subcommand(
+      app, "sweep",
+      "Run every point of a sweep file (base case x varied keys); resumes; mpirun-aware", sweep);
+  auto* compare_cmd = add_sweep_subcommand(
+      app, "compare",
+      "Method comparison: a sweep file with [compare]; errors against a reference, cost", compare);
 
   fiberdem::VerifyOptions verify;
   auto* verify_cmd =
