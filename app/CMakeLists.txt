@@ -5,5 +5,4 @@ target_link_libraries(fiberdem_app
   PUBLIC fiberdem_integrators fiberdem_analysis tomlplusplus::tomlplusplus fmt::fmt
          nlohmann_json::nlohmann_json
   PRIVATE fiberdem_warnings)
-target_compile_definitions(fiberdem_app PRIVATE FIBERDEM_VERSION="${PROJECT_VERSION}"
-                           FIBERDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(fiberdem_app PRIVATE FIBERDEM_VERSION="${PROJECT_VERSION}")

@@ -5,10 +5,6 @@
 #include <cstdlib>
 #include <iostream>
 
-#ifndef FIBERDEM_SOURCE_DIR
-#define FIBERDEM_SOURCE_DIR "."
-#endif
-
 namespace fiberdem {
 
 namespace {
@@ -27,11 +23,30 @@ std::string shell_quoted(const std::string& s) {
 
 }  // namespace
 
+std::optional<std::filesystem::path> locate_script(const std::string& relative) {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> roots;
+  if (const char* dir = std::getenv("FIBERDEM_SCRIPTS_DIR")) roots.emplace_back(dir);
+  std::error_code ec;
+  const fs::path exe_dir = fs::read_symlink("/proc/self/exe", ec).parent_path();
+  if (!ec) {
+    roots.push_back(exe_dir / ".." / "share" / "fiberdem");
+    roots.push_back(exe_dir / ".." / ".." / "share" / "fiberdem");
+  }
+  for (const fs::path& root : roots)
+    if (fs::exists(root / relative, ec)) return fs::weakly_canonical(root / relative, ec);
+  return std::nullopt;
+}
+
 bool run_analysis_script(const std::string& script, const std::vector<std::string>& args,
                          bool quiet) {
-  std::string cmd =
-      fmt::format("/usr/bin/python3 {}",
-                  shell_quoted(fmt::format("{}/analysis/{}", FIBERDEM_SOURCE_DIR, script)));
+  const auto path = locate_script("analysis/" + script);
+  if (!path) {
+    std::cerr << "fiberdem: warning: the plots were not made: analysis/" << script
+              << " is not beside the executable (share/fiberdem/; set FIBERDEM_SCRIPTS_DIR)\n";
+    return false;
+  }
+  std::string cmd = fmt::format("/usr/bin/python3 {}", shell_quoted(path->string()));
   for (const std::string& a : args) cmd.append(fmt::format(" {}", shell_quoted(a)));
   cmd.append(quiet ? " > /dev/null 2>&1" : " >&2");
   if (std::system(cmd.c_str()) == 0) return true;

@@ -426,6 +426,8 @@ RunSpec read_run(const TableReader& r) {
   run.gravity = r.opt_vector("gravity").value_or(run.gravity);
   run.global_damping = r.opt_number("global_damping", kNonNegative).value_or(run.global_damping);
   run.energy_tolerance = r.opt_number("energy_tolerance", kPositive).value_or(run.energy_tolerance);
+  run.checkpoint_interval =
+      r.opt_number("checkpoint_interval", kNonNegative).value_or(run.checkpoint_interval);
   return run;
 }
 
@@ -655,7 +657,8 @@ CaseSpec read_case(const Context& ctx, const toml::table& document) {
   CaseSpec spec;
   spec.source = ctx.source();
   spec.run = read_run(root.table("run", {"duration", "output_interval", "seed", "gravity",
-                                         "global_damping", "energy_tolerance"}));
+                                         "global_damping", "energy_tolerance",
+                                         "checkpoint_interval"}));
   spec.integrator = read_integrator(
       root.table("integrator", {"method", "linear_solver", "rtol", "atol", "dt", "safety",
                                 "max_step", "order", "contact_fraction"}));

@@ -21,6 +21,9 @@ struct RunSpec {
   /// The run stops as failed when energy.balance > energy_tolerance * energy scale
   /// (app/simulation.hpp), > 0.
   double energy_tolerance = 0.5;
+  /// Wall seconds between periodic checkpoints (app/checkpoint.hpp), >= 0; 0: at every output
+  /// sample (for tests: it writes the whole time series each time).
+  double checkpoint_interval = 600.0;
 };
 
 /// Absolute tolerances; unset ones are derived from the system's length and rate scales.

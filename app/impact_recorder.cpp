@@ -1,7 +1,11 @@
 #include "app/impact_recorder.hpp"
 
+#include "app/json_files.hpp"
+
+#include "app/json_reader.hpp"
+#include "app/state_json.hpp"
+
 #include <fmt/format.h>
-#include <fmt/os.h>
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -109,10 +113,83 @@ std::vector<double> ImpactRecorder::sample(const State& s, double t) {
   return {source, receiver, ball, s.x[static_cast<std::size_t>(plate_)].z()};
 }
 
+namespace {
+
+nlohmann::json network_json(const NetworkSnapshot& n) {
+  nlohmann::json contacts = nlohmann::json::array();
+  for (const ForceContact& c : n.network.contacts) contacts.push_back({c.a, c.b, c.force});
+  return {{"t", n.t},
+          {"nodes", n.network.node_count},
+          {"contacts", contacts},
+          {"state", state_json(n.state)}};
+}
+
+NetworkSnapshot read_network(const JsonReader& r, const nlohmann::json& j, const std::string& where,
+                             std::size_t bodies) {
+  NetworkSnapshot n;
+  n.t = r.number(j, "t", where);
+  n.network.node_count = r.integer(j, "nodes", where);
+  const nlohmann::json& contacts = r.array(j, "contacts", where);
+  for (std::size_t i = 0; i < contacts.size(); ++i) {
+    const auto v = r.numbers(contacts[i], 3, fmt::format("{}.contacts[{}]", where, i));
+    n.network.contacts.push_back({static_cast<int>(v[0]), static_cast<int>(v[1]), v[2]});
+  }
+  n.state = read_state(r, r.at(j, "state", where), where + ".state", bodies, 0.05);
+  return n;
+}
+
+}  // namespace
+
+nlohmann::json ImpactRecorder::save() const {
+  nlohmann::json rows = nlohmann::json::array();
+  for (const Row& row : rows_)
+    rows.push_back({{"t", row.t}, {"F", row.force}, {"K", row.kinetic}, {"U", row.potential}});
+  return {{"rows", rows},
+          {"source0", source0_},
+          {"source_peak", source_peak_},
+          {"first", first_},
+          {"mismatch", mismatch_},
+          {"pre_impact", first_ ? nlohmann::json() : network_json(pre_impact_)},
+          {"at_peak", first_ ? nlohmann::json() : network_json(at_peak_)}};
+}
+
+void ImpactRecorder::restore(const nlohmann::json& saved, const std::string& file) {
+  const JsonReader r(file);
+  const std::string where = "recorders.impact";
+  const std::size_t bodies = model_.system->body_count();
+  std::vector<Row> rows;
+  const nlohmann::json& saved_rows = r.array(saved, "rows", where);
+  for (std::size_t i = 0; i < saved_rows.size(); ++i) {
+    const std::string at = fmt::format("{}.rows[{}]", where, i);
+    Row row;
+    row.t = r.number(saved_rows[i], "t", at);
+    const auto layer_values = [&](const char* key) {
+      return r.numbers(r.at(saved_rows[i], key, at), static_cast<std::size_t>(layers_),
+                       JsonReader::join(at, key));
+    };
+    row.force = layer_values("F");
+    row.kinetic = layer_values("K");
+    row.potential = layer_values("U");
+    rows.push_back(std::move(row));
+  }
+  first_ = r.boolean(saved, "first", where);
+  if (!first_) {
+    pre_impact_ = read_network(r, r.at(saved, "pre_impact", where), where + ".pre_impact", bodies);
+    at_peak_ = read_network(r, r.at(saved, "at_peak", where), where + ".at_peak", bodies);
+  }
+  source0_ = r.number(saved, "source0", where);
+  source_peak_ = r.number(saved, "source_peak", where);
+  mismatch_ = r.number(saved, "mismatch", where);
+  rows_ = std::move(rows);
+}
+
 void ImpactRecorder::write_layers_csv(const std::filesystem::path& file) const {
-  auto out = fmt::output_file(file.string());
+  TextFile out(file.string());
   out.print("t,layer,z_bottom,z_top,F_c,K,U,dF_c,dK,dU\n");
-  if (rows_.empty()) return;
+  if (rows_.empty()) {
+    out.close();
+    return;
+  }
   const Row& r0 = rows_.front();
   const double dz = height_ / layers_;
   for (const Row& r : rows_)
@@ -121,6 +198,7 @@ void ImpactRecorder::write_layers_csv(const std::filesystem::path& file) const {
                 floor_z_ + k * dz, floor_z_ + (k + 1) * dz, r.force[k], r.kinetic[k],
                 r.potential[k], r.force[k] - r0.force[k], r.kinetic[k] - r0.kinetic[k],
                 r.potential[k] - r0.potential[k]);
+  out.close();
 }
 
 }  // namespace fiberdem

@@ -16,6 +16,7 @@
 ///   peaks (the first sample attaining the largest relative source force).
 
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -52,6 +53,12 @@ class ImpactRecorder {
   /// Largest |sum over layers - total| of F_c, K and U over all samples, relative to the
   /// largest total: the layer bookkeeping's check (round-off).
   double layer_sum_mismatch() const { return mismatch_; }
+
+  /// Everything recorded so far, for a checkpoint (app/checkpoint.hpp), and its restore into a
+  /// recorder of the same model: the restored one goes on exactly as this one would. restore()
+  /// throws std::runtime_error naming `file` and the entry when `saved` does not fit.
+  nlohmann::json save() const;
+  void restore(const nlohmann::json& saved, const std::string& file);
 
  private:
   int layer_of(double z) const;

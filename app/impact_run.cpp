@@ -1,7 +1,8 @@
 #include "app/impact_run.hpp"
 
+#include "app/json_files.hpp"
+
 #include <fmt/format.h>
-#include <fmt/os.h>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -19,10 +20,12 @@
 #include "app/bed_case.hpp"
 #include "app/case_file.hpp"
 #include "app/impact_recorder.hpp"
+#include "app/interrupt.hpp"
 #include "app/output_directory.hpp"
 #include "app/packing.hpp"
 #include "app/run_output.hpp"
 #include "app/simulation.hpp"
+#include "app/spec_json.hpp"
 
 namespace fiberdem {
 
@@ -96,7 +99,7 @@ void write_chain_csv(const std::filesystem::path& file, const DemSystem& sys, co
                      const ForceChain& before, const ForceChain& peak) {
   const std::set<int> in_before(before.fibers.begin(), before.fibers.end());
   const std::set<int> in_peak(peak.fibers.begin(), peak.fibers.end());
-  auto out = fmt::output_file(file.string());
+  TextFile out(file.string());
   out.print("fiber,x0,y0,z0,x1,y1,z1,radius,in_chain,in_chain_at_source_peak\n");
   for (std::size_t f = 0; f < sys.fibers().size(); ++f) {
     const FiberRecord& rec = sys.fibers()[f];
@@ -109,6 +112,7 @@ void write_chain_csv(const std::filesystem::path& file, const DemSystem& sys, co
               p0.z(), p1.x(), p1.y(), p1.z(), rec.radius, in_before.contains(id) ? 1 : 0,
               in_peak.contains(id) ? 1 : 0);
   }
+  out.close();
 }
 
 /// The plots (analysis/plot_impact.py, python3 with matplotlib); a warning when they fail.
@@ -136,46 +140,96 @@ std::size_t first_hit_window(const SimulationResult& r) {
 
 }  // namespace
 
-int impact_run(const CaseSpec& spec, const RunCommandOptions& options) {
-  OutputDirectory out(spec.output.dir);
+BuiltModel build_impact_model(const CaseSpec& spec, const Packing& packing, CaseSpec& run_case) {
+  if (!packing.plate) throw std::runtime_error(spec.source + ": the packing has no source plate");
+  run_case = bed_case(spec, packing, true);
+  BuiltModel model = build_model(run_case);
+  model.record_fiber_tips = false;
+  model.plane_targets.clear();  // the plate forces come from the recorder (fibers only)
+  apply_packing(packing, model);
+  return model;
+}
+
+int impact_run(const CaseSpec& spec, const RunCommandOptions& options,
+               const RestartSource* restart) {
+  std::optional<OutputDirectory> out;
+  try {
+    out.emplace(spec.output.dir);
+  } catch (const std::exception& e) {
+    std::cerr << "fiberdem: error: output.dir = \"" << spec.output.dir << "\": " << e.what()
+              << '\n';
+    return 1;
+  }
   int code = 0;
-  std::optional<Packing> packing = obtain_packing(spec, out, options.quiet, code);
+  std::optional<Packing> packing;
+  if (restart) {
+    try {
+      packing =
+          read_packing_document(restart->checkpoint.packing, restart->file.string() + ": packing");
+    } catch (const std::exception& e) {
+      std::cerr << "fiberdem: error: " << e.what() << '\n';
+      return 1;
+    }
+  } else {
+    packing = obtain_packing(spec, *out, options.quiet, code);
+  }
   if (!packing) return code;
 
   CaseSpec run_case;
   BuiltModel model;
   try {
-    if (!packing->plate)
-      throw std::runtime_error(spec.source + ": the packing has no source plate");
-    run_case = bed_case(spec, *packing, true);
-    model = build_model(run_case);
-    model.record_fiber_tips = false;
-    model.plane_targets.clear();  // the plate forces come from the recorder (fibers only)
-    apply_packing(*packing, model);
+    model = build_impact_model(spec, *packing, run_case);
     make_integrator(model.integrator, *model.system, model.system->initial_state());
+    write_packing_file(out->staging() / "packing.json", *packing);
   } catch (const std::exception& e) {
     std::cerr << "fiberdem: error: " << e.what() << '\n';
     return 1;
   }
-  write_packing_file(out.staging() / "packing.json", *packing);
 
   ImpactRecorder recorder(model, packing->floor_z, spec.impact->layers);
   std::optional<VtkWriter> vtk;
-  if (spec.output.vtk) vtk.emplace(out.staging() / "vtk", model, run_case);
   RunOptions run;
+  try {
+    if (spec.output.vtk) vtk.emplace(out->staging() / "vtk", model, run_case);
+    if (restart) {
+      const nlohmann::json& saved = restart->checkpoint.recorders;
+      if (!saved.is_object() || !saved.contains("impact"))
+        throw std::runtime_error(restart->file.string() + ": recorders.impact: missing");
+      recorder.restore(saved["impact"], restart->file.string());
+      run.restart = &restart->checkpoint;
+      if (vtk) carry_vtk_frames(*restart, *vtk, options.quiet);
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "fiberdem: error: " << e.what() << '\n';
+    return 1;
+  }
   run.progress = options.quiet ? nullptr : &std::cerr;
   run.extra_columns = recorder.columns();
   run.extra_sample = [&](const State& s, double t) { return recorder.sample(s, t); };
   if (vtk)
     run.on_output = [&](const State& s, double t, int frame) { vtk->write_frame(s, t, frame); };
+  run.checkpoint_file = out->staging() / "checkpoint.json";
+  run.checkpoint_interval = spec.run.checkpoint_interval;
+  run.checkpoint_base.inputs = case_json(spec);
+  run.checkpoint_base.packing = packing_document(*packing);
+  run.save_recorders = [&] { return json{{"impact", recorder.save()}}; };
+  run.stop_requested = [] { return InterruptGuard::requested(); };
   if (!options.quiet)
     std::cerr << fmt::format(
         "[fiberdem] {}: impact on a bed of {} fibers (H = {:.4g} m), {} bodies, method {}, "
-        "duration {:.4g} s\n",
+        "duration {:.4g} s{}\n",
         spec.source, model.system->fibers().size(), recorder.height(), model.system->body_count(),
-        model.integrator.method, spec.run.duration);
-  const SimulationResult result = simulate(run_case, model, run);
-
+        model.integrator.method, spec.run.duration,
+        restart ? fmt::format(", from the checkpoint at t = {:.6g} s", restart->checkpoint.time)
+                : std::string());
+  SimulationResult result;
+  try {
+    const InterruptGuard guard;
+    result = simulate(run_case, model, run);
+  } catch (const std::exception& e) {
+    std::cerr << "fiberdem: error: " << e.what() << '\n';
+    return restart ? 1 : 2;
+  }
   // Analysis.
   json extra;
   const double pi = std::numbers::pi;
@@ -223,24 +277,17 @@ int impact_run(const CaseSpec& spec, const RunCommandOptions& options) {
   const auto ball = static_cast<std::size_t>(model.sphere_bodies.at(0));
   extra["energy_split"] = energy_split(result, model.system->inertia()[ball].mass);
 
-  write_timeseries_csv(out.staging() / "timeseries.csv", result);
-  write_summary_json(out.staging() / "summary.json", spec, *model.system, result, extra);
-  recorder.write_layers_csv(out.staging() / "layers.csv");
-  write_chain_csv(out.staging() / "chain.csv", *model.system, recorder.pre_impact().state, before,
-                  peak);
-  if (vtk) vtk->finish();
-  write_checkpoint_json(out.staging() / "checkpoint.json", result);
-  if (result.failed) {
-    const auto failed = out.abandon();
-    std::cerr << "fiberdem: error: " << result.error
-              << "\nfiberdem: results up to t = " << result.final_time
-              << " s and a checkpoint are in " << failed.string() << "/; "
-              << out.final_path().string() << "/ was left unchanged\n";
-    return 2;
-  }
-  run_analysis_script("plot_impact.py", {out.staging().string()}, options.quiet);
-  out.commit();
-  if (!options.quiet) {
+  const bool completed = !result.failed && !result.interrupted;
+  code = finish_run(*out, result, options, [&](const std::filesystem::path& staging) {
+    write_timeseries_csv(staging / "timeseries.csv", result);
+    write_summary_json(staging / "summary.json", spec, *model.system, result, extra);
+    recorder.write_layers_csv(staging / "layers.csv");
+    write_chain_csv(staging / "chain.csv", *model.system, recorder.pre_impact().state, before,
+                    peak);
+    if (vtk) vtk->finish();
+    if (completed) run_analysis_script("plot_impact.py", {staging.string()}, options.quiet);
+  });
+  if (code == 0 && !options.quiet) {
     const json& w = extra["waves"];
     if (!w.contains("error"))
       std::cerr << fmt::format(
@@ -249,9 +296,9 @@ int impact_run(const CaseSpec& spec, const RunCommandOptions& options) {
           number(w["F_S_peak"]), number(w["F_R_peak"]), number(w["v_w"]), number(w["v_pk"]),
           number(w["alpha"]), before.length(), chain.value("eq5", 0.0), phi);
     std::cerr << fmt::format("[fiberdem] done in {:.2f} s wall, {} steps; results in {}/\n",
-                             result.wall_time, result.stats.steps, out.final_path().string());
+                             result.wall_time, result.stats.steps, out->final_path().string());
   }
-  return 0;
+  return code;
 }
 
 int pack_command(const PackCommandOptions& options) {

@@ -21,12 +21,20 @@
 ///   layers.sum_mismatch: the layer bookkeeping's largest relative error (round-off)
 
 #include "app/case_spec.hpp"
+#include "app/model_builder.hpp"
+#include "app/packing_file.hpp"
+#include "app/restart.hpp"
 #include "app/run_command.hpp"
 
 namespace fiberdem {
 
+/// The model of the impact on `packing` (ball, plate, bed with its contact history), and in
+/// run_case the case it was built from (bed_case). Throws on a packing without a plate.
+BuiltModel build_impact_model(const CaseSpec& spec, const Packing& packing, CaseSpec& run_case);
+
 /// Returns the exit code: 0 success, 1 bad input, 2 solver failure or a packing not at rest.
-int impact_run(const CaseSpec& spec, const RunCommandOptions& options);
+int impact_run(const CaseSpec& spec, const RunCommandOptions& options,
+               const RestartSource* restart = nullptr);
 
 struct PackCommandOptions {
   std::string case_path;

@@ -1,5 +1,9 @@
 #include "output_directory.hpp"
 
+#include <fmt/format.h>
+#include <stdexcept>
+#include <system_error>
+
 namespace fs = std::filesystem;
 
 namespace fiberdem {
@@ -15,8 +19,12 @@ fs::path sibling(const fs::path& dir, const std::string& suffix) {
 OutputDirectory::OutputDirectory(fs::path dir) : dir_(std::move(dir)) {
   if (!dir_.has_filename()) dir_ = dir_.parent_path();
   staging_ = sibling(dir_, ".partial");
-  fs::remove_all(staging_);
-  fs::create_directories(staging_);
+  std::error_code ec;
+  fs::remove_all(staging_, ec);
+  if (!ec) fs::create_directories(staging_, ec);
+  if (ec)
+    throw std::runtime_error(
+        fmt::format("cannot create the staging folder {}: {}", staging_.string(), ec.message()));
 }
 
 fs::path OutputDirectory::failed_path() const {
@@ -30,6 +38,7 @@ void OutputDirectory::commit() {
   fs::rename(staging_, dir_);
   fs::remove_all(old);
   fs::remove_all(failed_path());
+  fs::remove_all(sibling(dir_, ".restart"));  // a killed run's folder a restart continued from
 }
 
 fs::path OutputDirectory::abandon() {

@@ -4,6 +4,10 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "app/json_files.hpp"
+#include "app/json_reader.hpp"
+#include "app/state_json.hpp"
+
 namespace fiberdem {
 
 using nlohmann::json;
@@ -13,49 +17,6 @@ namespace {
 constexpr const char* kFormat = "fiberdem-packing";
 constexpr int kVersion = 1;
 
-json vec(const Vec3& a) {
-  return json::array({a.x(), a.y(), a.z()});
-}
-
-/// Reads entries of one packing file, naming the file and the entry in every error.
-class Reader {
- public:
-  explicit Reader(std::string file) : file_(std::move(file)) {}
-
-  [[noreturn]] void fail(const std::string& where, const std::string& problem) const {
-    throw std::runtime_error(fmt::format("{}: {}: {}", file_, where, problem));
-  }
-  const json& at(const json& j, const char* key, const std::string& where) const {
-    if (!j.is_object() || !j.contains(key)) fail(where, fmt::format("missing '{}'", key));
-    return j.at(key);
-  }
-  double number(const json& j, const std::string& where) const {
-    if (!j.is_number()) fail(where, "expected a number");
-    return j.get<double>();
-  }
-  double number(const json& j, const char* key, const std::string& where) const {
-    return number(at(j, key, where), fmt::format("{}.{}", where, key));
-  }
-  int integer(const json& j, const char* key, const std::string& where) const {
-    const json& v = at(j, key, where);
-    if (!v.is_number_integer()) fail(fmt::format("{}.{}", where, key), "expected an integer");
-    return v.get<int>();
-  }
-  std::vector<double> numbers(const json& j, std::size_t n, const std::string& where) const {
-    if (!j.is_array() || j.size() != n) fail(where, fmt::format("expected {} numbers", n));
-    std::vector<double> out;
-    for (std::size_t i = 0; i < n; ++i) out.push_back(number(j[i], where));
-    return out;
-  }
-  Vec3 vector(const json& j, const char* key, const std::string& where) const {
-    const auto v = numbers(at(j, key, where), 3, fmt::format("{}.{}", where, key));
-    return Vec3(v[0], v[1], v[2]);
-  }
-
- private:
-  std::string file_;
-};
-
 }  // namespace
 
 std::size_t Packing::element_count() const {
@@ -64,7 +25,7 @@ std::size_t Packing::element_count() const {
   return n;
 }
 
-void write_packing_file(const std::filesystem::path& file, const Packing& p) {
+json packing_document(const Packing& p) {
   json j;
   j["format"] = kFormat;
   j["version"] = kVersion;
@@ -77,8 +38,8 @@ void write_packing_file(const std::filesystem::path& file, const Packing& p) {
     for (const BodyState& b : f.bodies)
       bodies.push_back({b.x.x(), b.x.y(), b.x.z(), b.q.w(), b.q.x(), b.q.y(), b.q.z(), b.v.x(),
                         b.v.y(), b.v.z(), b.w.x(), b.w.y(), b.w.z()});
-    fibers.push_back({{"start", vec(f.start)},
-                      {"end", vec(f.end)},
+    fibers.push_back({{"start", vec_json(f.start)},
+                      {"end", vec_json(f.end)},
                       {"radius", f.radius},
                       {"elements", f.bodies.size()},
                       {"bodies", bodies}});
@@ -86,26 +47,17 @@ void write_packing_file(const std::filesystem::path& file, const Packing& p) {
   j["fibers"] = fibers;
   j["plate"] =
       p.plate ? json{{"mass", p.plate->mass}, {"z", p.plate->z}, {"vz", p.plate->vz}} : json();
-  json contacts = json::array();
-  for (const SavedContact& c : p.contacts)
-    contacts.push_back({{"a", c.body_a},
-                        {"b", c.body_b},
-                        {"slot", c.slot},
-                        {"xi", vec(c.tangential_displacement)},
-                        {"sliding", c.sliding},
-                        {"v_rel", vec(c.v_rel)},
-                        {"spin", c.spin},
-                        {"t", c.t}});
-  j["contacts"] = contacts;
+  j["contacts"] = contacts_json(p.contacts);
   j["report"] = p.report;
-  std::ofstream out(file);
-  out << j.dump(1) << '\n';
-  if (!out)
-    throw std::runtime_error(fmt::format("{}: cannot write the packing file", file.string()));
+  return j;
+}
+
+void write_packing_file(const std::filesystem::path& file, const Packing& p) {
+  write_file_atomically(file, packing_document(p).dump(1) + "\n");
 }
 
 Packing read_packing_file(const std::filesystem::path& file) {
-  const Reader r(file.string());
+  const JsonReader r(file.string());
   std::ifstream in(file);
   if (!in) r.fail("open", "cannot open the packing file (make it with `fiberdem pack CASE`)");
   json j;
@@ -114,6 +66,11 @@ Packing read_packing_file(const std::filesystem::path& file) {
   } catch (const json::parse_error& e) {
     r.fail("parse", e.what());
   }
+  return read_packing_document(j, file.string());
+}
+
+Packing read_packing_document(const json& j, const std::string& source) {
+  const JsonReader r(source);
   if (!j.is_object() || j.value("format", std::string()) != kFormat)
     r.fail("format", fmt::format("not a packing file (expected \"format\": \"{}\")", kFormat));
   if (r.integer(j, "version", "version") != kVersion)
@@ -155,27 +112,8 @@ Packing read_packing_file(const std::filesystem::path& file) {
   if (!plate.is_null())
     p.plate = PackedPlate{r.number(plate, "mass", "plate"), r.number(plate, "z", "plate"),
                           r.number(plate, "vz", "plate")};
-  const json& contacts = r.at(j, "contacts", "contacts");
-  if (!contacts.is_array()) r.fail("contacts", "expected an array");
   const auto bodies = static_cast<int>(p.element_count() + (p.plate ? 1 : 0));
-  for (std::size_t i = 0; i < contacts.size(); ++i) {
-    const std::string where = fmt::format("contacts[{}]", i);
-    const json& c = contacts[i];
-    SavedContact s;
-    s.body_a = r.integer(c, "a", where);
-    s.body_b = r.integer(c, "b", where);
-    if (s.body_a < 0 || s.body_a >= bodies || s.body_b >= bodies || s.body_b < -2)
-      r.fail(where, fmt::format("body out of range (a = {}, b = {}, {} bodies)", s.body_a, s.body_b,
-                                bodies));
-    s.slot = r.integer(c, "slot", where);
-    s.tangential_displacement = r.vector(c, "xi", where);
-    if (!r.at(c, "sliding", where).is_boolean()) r.fail(where + ".sliding", "expected a boolean");
-    s.sliding = c.at("sliding").get<bool>();
-    s.v_rel = r.vector(c, "v_rel", where);
-    s.spin = r.number(c, "spin", where);
-    s.t = r.number(c, "t", where);
-    p.contacts.push_back(s);
-  }
+  p.contacts = read_contacts(r, r.at(j, "contacts", "contacts"), "contacts", bodies, 2);
   p.report = j.value("report", json::object());
   return p;
 }

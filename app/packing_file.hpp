@@ -68,7 +68,12 @@ struct Packing {
   std::size_t element_count() const;
 };
 
+/// The file's JSON document (also embedded in checkpoints).
+nlohmann::json packing_document(const Packing& p);
+/// Writes atomically; throws std::runtime_error naming the file and the reason.
 void write_packing_file(const std::filesystem::path& file, const Packing& p);
+/// Reads a document; errors name `source` (a file, or "checkpoint.json: packing") and the entry.
+Packing read_packing_document(const nlohmann::json& j, const std::string& source);
 /// Throws std::runtime_error naming the file and the entry on a bad or foreign file.
 Packing read_packing_file(const std::filesystem::path& file);
 

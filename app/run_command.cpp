@@ -5,24 +5,31 @@
 #include <optional>
 
 #include "app/case_file.hpp"
+#include "app/dry_run.hpp"
 #include "app/impact_run.hpp"
+#include "app/interrupt.hpp"
 #include "app/model_builder.hpp"
 #include "app/output_directory.hpp"
+#include "app/restart.hpp"
 #include "app/run_output.hpp"
 #include "app/simulation.hpp"
+#include "app/spec_json.hpp"
 
 namespace fiberdem {
 
 int run_command(const RunCommandOptions& options) {
+  if (options.dry_run) return dry_run_command(options);
   CaseSpec spec;
   BuiltModel model;
+  std::optional<RestartSource> restart;
   try {
     spec = read_case_file(options.case_path, options.overrides);
+    if (!options.restart.empty()) restart = load_restart(options.restart, spec);
   } catch (const std::exception& e) {
     std::cerr << "fiberdem: error: " << e.what() << '\n';
     return 1;
   }
-  if (spec.impact) return impact_run(spec, options);
+  if (spec.impact) return impact_run(spec, options, restart ? &*restart : nullptr);
   try {
     model = build_model(spec);
     // Constructing the integrator once validates method and solver before any file is touched.
@@ -32,38 +39,52 @@ int run_command(const RunCommandOptions& options) {
     return 1;
   }
 
-  OutputDirectory out(spec.output.dir);
+  std::optional<OutputDirectory> out;
   std::optional<VtkWriter> vtk;
-  if (spec.output.vtk) vtk.emplace(out.staging() / "vtk", model, spec);
+  try {
+    out.emplace(spec.output.dir);
+    if (spec.output.vtk) vtk.emplace(out->staging() / "vtk", model, spec);
+  } catch (const std::exception& e) {
+    std::cerr << "fiberdem: error: output.dir = \"" << spec.output.dir << "\": " << e.what()
+              << '\n';
+    return 1;
+  }
   RunOptions run;
   run.progress = options.quiet ? nullptr : &std::cerr;
   if (vtk)
     run.on_output = [&](const State& s, double t, int frame) { vtk->write_frame(s, t, frame); };
+  run.checkpoint_file = out->staging() / "checkpoint.json";
+  run.checkpoint_interval = spec.run.checkpoint_interval;
+  run.stop_requested = [] { return InterruptGuard::requested(); };
+  if (restart) {
+    run.restart = &restart->checkpoint;
+    if (vtk) carry_vtk_frames(*restart, *vtk, options.quiet);
+  }
 
   if (!options.quiet)
-    std::cerr << fmt::format("[fiberdem] {}: {} bodies, {} bonds, method {}, duration {:.4g} s\n",
-                             spec.source, model.system->body_count(), model.system->bonds().size(),
-                             model.integrator.method, spec.run.duration);
-  const SimulationResult result = simulate(spec, model, run);
-  write_timeseries_csv(out.staging() / "timeseries.csv", result);
-  write_summary_json(out.staging() / "summary.json", spec, *model.system, result);
-  if (vtk) vtk->finish();
-  if (result.failed) {
-    write_checkpoint_json(out.staging() / "checkpoint.json", result);
-    const auto failed = out.abandon();
-    std::cerr << "fiberdem: error: " << result.error << "\n"
-              << "fiberdem: results up to t = " << result.final_time
-              << " s and a checkpoint of the last good state (t = " << result.checkpoint_time
-              << " s) are in " << failed.string() << "/; " << out.final_path().string()
-              << "/ was left unchanged\n";
-    return 2;
+    std::cerr << fmt::format(
+        "[fiberdem] {}: {} bodies, {} bonds, method {}, duration {:.4g} s{}\n", spec.source,
+        model.system->body_count(), model.system->bonds().size(), model.integrator.method,
+        spec.run.duration,
+        restart ? fmt::format(", from the checkpoint at t = {:.6g} s", restart->checkpoint.time)
+                : std::string());
+  SimulationResult result;
+  try {
+    const InterruptGuard guard;
+    result = simulate(spec, model, run);
+  } catch (const std::exception& e) {
+    std::cerr << "fiberdem: error: " << e.what() << '\n';
+    return restart ? 1 : 2;
   }
-  write_checkpoint_json(out.staging() / "checkpoint.json", result);
-  out.commit();
-  if (!options.quiet)
+  const int code = finish_run(*out, result, options, [&](const auto& staging) {
+    write_timeseries_csv(staging / "timeseries.csv", result);
+    write_summary_json(staging / "summary.json", spec, *model.system, result);
+    if (vtk) vtk->finish();
+  });
+  if (code == 0 && !options.quiet)
     std::cerr << fmt::format("[fiberdem] done in {:.2f} s wall, {} steps; results in {}/\n",
-                             result.wall_time, result.stats.steps, out.final_path().string());
-  return 0;
+                             result.wall_time, result.stats.steps, out->final_path().string());
+  return code;
 }
 
 }  // namespace fiberdem

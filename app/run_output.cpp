@@ -1,9 +1,9 @@
 #include "run_output.hpp"
 
+#include "app/json_files.hpp"
 #include "app/spec_json.hpp"
 
 #include <fmt/format.h>
-#include <fmt/os.h>
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -20,103 +20,12 @@ using nlohmann::json;
 
 namespace {
 
-json vec(const Vector3& a) {
-  return json::array({a[0], a[1], a[2]});
-}
-json vec(const Vec3& a) {
-  return json::array({a.x(), a.y(), a.z()});
-}
 json finite_or_null(double x) {
   return std::isfinite(x) ? json(x) : json(nullptr);
 }
 
-json case_json(const CaseSpec& c) {
-  json j;
-  j["source"] = c.source;
-  j["run"] = {{"duration", c.run.duration},
-              {"output_interval", c.run.output_interval},
-              {"seed", c.run.seed},
-              {"gravity", vec(c.run.gravity)},
-              {"global_damping", c.run.global_damping},
-              {"energy_tolerance", c.run.energy_tolerance}};
-  json integ = {{"method", c.integrator.method},
-                {"linear_solver", c.integrator.linear_solver},
-                {"rtol", c.integrator.rtol},
-                {"safety", c.integrator.safety},
-                {"contact_fraction", c.integrator.contact_fraction}};
-  // Absolute tolerances as given; unset ones are derived (summary.json "integrator.atol" has
-  // the resolved values).
-  json atol = json::object();
-  const AbsoluteTolerances& a = c.integrator.atol;
-  for (const auto& [name, v] : {std::pair{"position", a.position},
-                                {"orientation", a.orientation},
-                                {"velocity", a.velocity},
-                                {"angular_velocity", a.angular_velocity}})
-    if (v) atol[name] = *v;
-  integ["atol"] = atol;
-  if (c.integrator.dt) integ["dt"] = *c.integrator.dt;
-  if (c.integrator.max_step) integ["max_step"] = *c.integrator.max_step;
-  if (c.integrator.order) integ["order"] = *c.integrator.order;
-  j["integrator"] = integ;
-  for (const auto& [name, m] : c.materials) j["materials"][name] = material_json(m);
-  j["fibers"] = json::array();
-  for (const FiberSpec& f : c.fibers)
-    j["fibers"].push_back({{"material", f.material},
-                           {"radius", f.radius},
-                           {"start", vec(f.start)},
-                           {"end", vec(f.end)},
-                           {"elements", f.elements},
-                           {"clamp", f.clamp == Clamp::start ? "start"
-                                     : f.clamp == Clamp::end ? "end"
-                                                             : "none"},
-                           {"velocity", vec(f.velocity)}});
-  j["spheres"] = json::array();
-  for (const SphereSpec& sp : c.spheres)
-    j["spheres"].push_back({{"material", sp.material},
-                            {"radius", sp.radius},
-                            {"position", vec(sp.position)},
-                            {"velocity", vec(sp.velocity)},
-                            {"angular_velocity", vec(sp.angular_velocity)},
-                            {"fixed", sp.fixed}});
-  j["planes"] = json::array();
-  for (const PlaneSpec& pl : c.planes) {
-    json plane = {{"name", pl.name},
-                  {"point", vec(pl.point)},
-                  {"normal", vec(pl.normal)},
-                  {"material", pl.material}};
-    if (pl.mass) plane["mass"] = *pl.mass;
-    j["planes"].push_back(plane);
-  }
-  j["cylinders"] = json::array();
-  for (const CylinderSpec& cy : c.cylinders)
-    j["cylinders"].push_back({{"name", cy.name},
-                              {"point", vec(cy.point)},
-                              {"axis", vec(cy.axis)},
-                              {"radius", cy.radius},
-                              {"material", cy.material}});
-  j["loads"] = json::array();
-  for (const LoadSpec& l : c.loads)
-    j["loads"].push_back({{"fiber", l.fiber},
-                          {"at", l.at == LoadPoint::end ? "end" : "start"},
-                          {"force", vec(l.force)},
-                          {"moment", vec(l.moment)},
-                          {"ramp", l.ramp}});
-  if (c.packing) j["packing"] = packing_json(*c.packing, c.integrator.contact_fraction);
-  if (c.bed) j["bed"] = {{"file", c.bed->file}};
-  if (c.impact)
-    j["impact"] = {{"ball_diameter", c.impact->ball_diameter},
-                   {"ball_speed", c.impact->ball_speed},
-                   {"ball_gap", c.impact->ball_gap},
-                   {"ball_material", c.impact->ball_material},
-                   {"layers", c.impact->layers}};
-  j["output"] = {{"dir", c.output.dir}, {"vtk", c.output.vtk}};
-  return j;
-}
-
 void write_json(const std::filesystem::path& file, const json& j) {
-  std::ofstream out(file);
-  out << j.dump(2) << '\n';
-  if (!out) throw std::runtime_error("cannot write " + file.string());
+  write_file_atomically(file, j.dump(2) + "\n");
 }
 
 }  // namespace
@@ -139,13 +48,14 @@ nlohmann::json solver_statistics_json(const SolverStats& s) {
 }
 
 void write_timeseries_csv(const std::filesystem::path& file, const SimulationResult& r) {
-  auto out = fmt::output_file(file.string());
+  TextFile out(file.string());
   for (std::size_t i = 0; i < r.columns.size(); ++i) out.print("{}{}", i ? "," : "", r.columns[i]);
   out.print("\n");
   for (const auto& row : r.rows) {
     for (std::size_t i = 0; i < row.size(); ++i) out.print("{}{:.12g}", i ? "," : "", row[i]);
     out.print("\n");
   }
+  out.close();
 }
 
 void write_summary_json(const std::filesystem::path& file, const CaseSpec& spec,
@@ -191,17 +101,6 @@ void write_summary_json(const std::filesystem::path& file, const CaseSpec& spec,
   write_json(file, j);
 }
 
-void write_checkpoint_json(const std::filesystem::path& file, const SimulationResult& r) {
-  json bodies = json::array();
-  const State& s = r.checkpoint_state;
-  for (std::size_t i = 0; i < s.size(); ++i)
-    bodies.push_back({{"x", vec(s.x[i])},
-                      {"q", json::array({s.q[i].w(), s.q[i].x(), s.q[i].y(), s.q[i].z()})},
-                      {"v", vec(s.v[i])},
-                      {"w", vec(s.w[i])}});
-  write_json(file, {{"time", r.checkpoint_time}, {"bodies", bodies}});
-}
-
 namespace {
 
 constexpr int kDiscSides = 32;
@@ -213,12 +112,12 @@ std::pair<Vec3, Vec3> plane_axes(const Vec3& n) {
   return {u, n.cross(u)};
 }
 
-void vtk_header(fmt::ostream& out, const char* what, double t) {
+void vtk_header(TextFile& out, const char* what, double t) {
   out.print("# vtk DataFile Version 3.0\nfiberdem {} t = {:.9g} s\nASCII\nDATASET POLYDATA\n", what,
             t);
 }
 
-void vtk_scalars(fmt::ostream& out, const char* name, const char* type) {
+void vtk_scalars(TextFile& out, const char* name, const char* type) {
   out.print("SCALARS {} {} 1\nLOOKUP_TABLE default\n", name, type);
 }
 
@@ -325,7 +224,7 @@ void VtkWriter::write_frame(const State& s, double t, int frame) {
 
 void VtkWriter::write_fibers(const State& s, double t, int frame,
                              const std::vector<double>& element_force) const {
-  auto out = fmt::output_file((dir_ / fmt::format("fibers_{:05d}.vtk", frame)).string());
+  TextFile out((dir_ / fmt::format("fibers_{:05d}.vtk", frame)).string());
   const std::size_t cells = element_count_;
   const auto& fibers = system_.fibers();
   vtk_header(out, "fibers", t);
@@ -362,11 +261,12 @@ void VtkWriter::write_fibers(const State& s, double t, int frame,
   for (const FiberRecord& f : fibers)
     for (int e = 0; e < f.elements; ++e)
       out.print("{}\n", s.v[static_cast<std::size_t>(f.first_body + e)].norm());
+  out.close();
 }
 
 void VtkWriter::write_spheres(const State& s, double t, int frame,
                               const std::vector<double>& sphere_force) const {
-  auto out = fmt::output_file((dir_ / fmt::format("spheres_{:05d}.vtk", frame)).string());
+  TextFile out((dir_ / fmt::format("spheres_{:05d}.vtk", frame)).string());
   const std::size_t n = spheres_.size();
   vtk_header(out, "spheres", t);
   out.print("POINTS {} double\n", n);
@@ -384,11 +284,12 @@ void VtkWriter::write_spheres(const State& s, double t, int frame,
     out.print("{}\n", s.v[static_cast<std::size_t>(sp.body)].norm());
   vtk_scalars(out, "contact_force", "double");
   for (double force : sphere_force) out.print("{}\n", force);
+  out.close();
 }
 
 void VtkWriter::write_plates(const State& s, double t, int frame,
                              const std::vector<double>& disc_force) const {
-  auto out = fmt::output_file((dir_ / fmt::format("plates_{:05d}.vtk", frame)).string());
+  TextFile out((dir_ / fmt::format("plates_{:05d}.vtk", frame)).string());
   const std::size_t n = discs_.size();
   vtk_header(out, "plates", t);
   out.print("POINTS {} double\n", n * kDiscSides);
@@ -412,10 +313,11 @@ void VtkWriter::write_plates(const State& s, double t, int frame,
   for (std::size_t i = 0; i < n; ++i) out.print("{}\n", i);
   vtk_scalars(out, "normal_force", "double");
   for (double force : disc_force) out.print("{}\n", force);
+  out.close();
 }
 
 void VtkWriter::write_collection(const std::string& series, const std::string& comment) const {
-  auto out = fmt::output_file((dir_ / (series + ".pvd")).string());
+  TextFile out((dir_ / (series + ".pvd")).string());
   out.print("<?xml version=\"1.0\"?>\n");
   if (!comment.empty()) out.print("<!-- {} -->\n", comment);
   out.print("<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n");
@@ -429,13 +331,37 @@ void VtkWriter::write_collection(const std::string& series, const std::string& c
     files.push_back({{"name", fmt::format("{}_{:05d}.vtk", series, frame)}, {"time", t}});
   write_json(dir_ / (series + ".vtk.series"),
              {{"file-series-version", "1.0"}, {"files", std::move(files)}});
+  out.close();
+}
+
+int VtkWriter::adopt_frames(const std::filesystem::path& from, const std::vector<double>& times) {
+  std::vector<std::string> series{"fibers"};
+  if (!spheres_.empty()) series.emplace_back("spheres");
+  if (!discs_.empty()) series.emplace_back("plates");
+  int missing = 0;
+  for (std::size_t k = 0; k < times.size(); ++k) {
+    const int frame = static_cast<int>(k);
+    bool whole = true;
+    for (const std::string& name : series) {
+      const std::string file = fmt::format("{}_{:05d}.vtk", name, frame);
+      std::error_code ec;
+      std::filesystem::copy_file(from / file, dir_ / file,
+                                 std::filesystem::copy_options::overwrite_existing, ec);
+      whole = whole && !ec;
+    }
+    if (whole)
+      frames_.emplace_back(times[k], frame);
+    else
+      ++missing;
+  }
+  return missing;
 }
 
 void VtkWriter::finish() {
   write_collection("fibers", "");
   if (!spheres_.empty()) write_collection("spheres", "");
   if (discs_.empty()) return;
-  auto legend = fmt::output_file((dir_ / "plates.txt").string());
+  TextFile legend((dir_ / "plates.txt").string());
   legend.print("# plate (cell data of plates_NNNNN.vtk) name kind\n");
   std::string comment = "cell data plate:";
   for (std::size_t i = 0; i < discs_.size(); ++i) {

@@ -1,6 +1,6 @@
 #pragma once
-/// Result files of a run (README, Outputs): timeseries.csv, summary.json, checkpoint.json (state at
-/// the last time reached, for failures and later restarts) and legacy-VTK frames for ParaView.
+/// Result files of a run (README, Outputs): timeseries.csv, summary.json and legacy-VTK frames
+/// for ParaView (checkpoint.json: app/checkpoint.hpp).
 
 #include <filesystem>
 #include <string>
@@ -23,7 +23,6 @@ void write_timeseries_csv(const std::filesystem::path& file, const SimulationRes
 void write_summary_json(const std::filesystem::path& file, const CaseSpec& spec,
                         const DemSystem& system, const SimulationResult& r,
                         const nlohmann::json& extra = nlohmann::json::object());
-void write_checkpoint_json(const std::filesystem::path& file, const SimulationResult& r);
 
 /// Legacy-VTK series for ParaView (ASCII polydata), one file of each kind per output frame
 /// (NNNNN = the frame number):
@@ -60,6 +59,10 @@ class VtkWriter {
   VtkWriter(std::filesystem::path dir, const BuiltModel& model, const CaseSpec& spec,
             double plate_radius = 0.0);
   void write_frame(const State& s, double t, int frame);
+  /// A restarted run (app/restart.hpp): copies frames 0 ... times.size() - 1, which the run
+  /// before the checkpoint wrote into `from` (its vtk/ folder), and lists them with their times;
+  /// returns how many of them were missing there.
+  int adopt_frames(const std::filesystem::path& from, const std::vector<double>& times);
   void finish();
 
  private:

@@ -1,9 +1,12 @@
 #include "simulation.hpp"
 
+#include "app/spec_json.hpp"
+
 #include <fmt/format.h>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <ostream>
 #include <stdexcept>
 #include <utility>
@@ -154,6 +157,19 @@ std::string body_label(const BuiltModel& model, std::size_t body) {
   return fmt::format("body {}", body);
 }
 
+namespace {
+
+/// The contact model's saved history and list poses, for a checkpoint.
+void save_contacts(const BuiltModel& model, RunCheckpoint& c) {
+  c.contacts.clear();
+  c.list_state.reset();
+  if (!model.contacts) return;
+  c.contacts = model.contacts->saved_history();
+  c.list_state = model.contacts->list_state();
+}
+
+}  // namespace
+
 SimulationResult simulate(const CaseSpec& spec, BuiltModel& model, const RunOptions& options) {
   using clock = std::chrono::steady_clock;
   const auto wall0 = clock::now();
@@ -164,7 +180,31 @@ SimulationResult simulate(const CaseSpec& spec, BuiltModel& model, const RunOpti
   result.tolerances = resolve_tolerances(model.integrator, sys);
   result.method = model.integrator.method;
 
-  auto integrator = make_integrator(model.integrator, sys, sys.initial_state(), 0.0);
+  const RunCheckpoint* restart = options.restart;
+  std::unique_ptr<Integrator> integrator;
+  double wall_before = 0.0;  // wall seconds of the run before the restart
+  SolverStats stats_before;
+  if (restart) {
+    const IntegratorSnapshot& snap = restart->integrator;
+    if (restart->columns != result.columns)
+      throw std::runtime_error(
+          "checkpoint: its time-series columns are not this run's (another model or recorder)");
+    if (snap.state.size() != sys.body_count())
+      throw std::runtime_error(fmt::format("checkpoint: {} bodies, the model has {}",
+                                           snap.state.size(), sys.body_count()));
+    if (model.contacts)
+      model.contacts->restore_history(restart->contacts, snap.state,
+                                      restart->list_state ? &*restart->list_state : nullptr);
+    else if (!restart->contacts.empty())
+      throw std::runtime_error("checkpoint: contact records, but the model has no contacts");
+    integrator = make_integrator(model.integrator, sys, snap.state, snap.t);
+    integrator->restore(snap);
+    result.rows = restart->rows;
+    wall_before = restart->wall_time;
+    stats_before = restart->stats;
+  } else {
+    integrator = make_integrator(model.integrator, sys, sys.initial_state(), 0.0);
+  }
   if (auto* verlet = dynamic_cast<const VelocityVerletIntegrator*>(integrator.get()))
     result.explicit_step = verlet->step_size();
 
@@ -172,22 +212,68 @@ SimulationResult simulate(const CaseSpec& spec, BuiltModel& model, const RunOpti
   const double interval =
       spec.run.output_interval > 0.0 ? spec.run.output_interval : duration / 100.0;
   const auto frames = static_cast<int>(std::ceil(duration / interval * (1.0 - 1e-12)));
-  // The energies of the first sample set e0; extra_sample sees t0 once.
-  std::vector<double> first = sample(model, *integrator, 0.0, options);
-  const double e0 = first.back();
-  first.back() = 0.0;
-  result.rows.push_back(std::move(first));
   const double controlled_rtol = result.method == "explicit" ? 0.0 : model.integrator.rtol;
   const auto floor = [&] {
     return tolerance_energy(integrator->state(), sys, result.tolerances, controlled_rtol);
   };
-  double energy_scale = std::max(floor(), sample_energy_scale(result.rows.back()));
-  result.checkpoint_time = integrator->time();
-  result.checkpoint_state = integrator->state();
-  if (options.on_output) options.on_output(integrator->state(), 0.0, 0);
+  double e0 = 0.0, energy_scale = 0.0;
+  int first_frame = 1;
+  if (restart) {
+    if (restart->next_frame > frames)
+      throw std::runtime_error(fmt::format(
+          "checkpoint at t = {:.9g} s: nothing left to run (run.duration = {:.9g} s; a longer "
+          "duration continues it)",
+          restart->time, duration));
+    e0 = restart->e0;
+    energy_scale = restart->energy_scale;
+    result.max_energy_imbalance = restart->max_energy_imbalance;
+    result.max_quaternion_drift = restart->max_quaternion_drift;
+    result.critical_steps.contact =
+        std::min(result.critical_steps.contact, restart->contact_critical_step);
+    first_frame = restart->next_frame;
+  } else {
+    // The energies of the first sample set e0; extra_sample sees t0 once.
+    std::vector<double> first = sample(model, *integrator, 0.0, options);
+    e0 = first.back();
+    first.back() = 0.0;
+    result.rows.push_back(std::move(first));
+    energy_scale = std::max(floor(), sample_energy_scale(result.rows.back()));
+    if (options.on_output) options.on_output(integrator->state(), 0.0, 0);
+  }
 
-  auto last_report = wall0;
-  for (int frame = 1; frame <= frames; ++frame) {
+  const auto wall = [&] {
+    return wall_before + std::chrono::duration<double>(clock::now() - wall0).count();
+  };
+  // A checkpoint of the run as it stands after `next_frame - 1` samples; its rows are filled
+  // in when it is written (they only grow), from result.rows.
+  const auto make_checkpoint = [&](const char* reason, int next_frame) {
+    RunCheckpoint c = options.checkpoint_base;
+    if (c.inputs.is_null()) c.inputs = case_json(spec);
+    c.reason = reason;
+    c.time = result.rows[static_cast<std::size_t>(next_frame - 1)][0];
+    c.next_frame = next_frame;
+    c.e0 = e0;
+    c.energy_scale = energy_scale;
+    c.max_energy_imbalance = result.max_energy_imbalance;
+    c.max_quaternion_drift = result.max_quaternion_drift;
+    c.contact_critical_step = result.critical_steps.contact;
+    c.wall_time = wall();
+    c.columns = result.columns;
+    c.stats = combine_stats(stats_before, integrator->stats());
+    c.integrator = integrator->snapshot();
+    save_contacts(model, c);
+    if (options.save_recorders) c.recorders = options.save_recorders();
+    return c;
+  };
+  const auto with_rows = [&](RunCheckpoint c) {
+    c.rows.assign(result.rows.begin(), result.rows.begin() + c.next_frame);
+    return c;
+  };
+  RunCheckpoint last_good = make_checkpoint("periodic", first_frame);
+  auto last_checkpoint = clock::now();
+
+  auto last_report = clock::now();
+  for (int frame = first_frame; frame <= frames; ++frame) {
     const double t_out = std::min(duration, frame * interval);
     try {
       integrator->advance_to(t_out);
@@ -195,8 +281,8 @@ SimulationResult simulate(const CaseSpec& spec, BuiltModel& model, const RunOpti
       result.failed = true;
       result.error = fmt::format("{} integrator failed at t = {:.9g} s: {}", integrator->name(),
                                  e.t, e.what());
-      result.checkpoint_time = integrator->time();  // the integrator keeps its last good step
-      result.checkpoint_state = integrator->state();
+      // The integrator keeps its last accepted step, which the contact history matches.
+      last_good = make_checkpoint("failed", frame);
       break;
     }
     result.rows.push_back(sample(model, *integrator, e0, options));
@@ -215,10 +301,9 @@ SimulationResult simulate(const CaseSpec& spec, BuiltModel& model, const RunOpti
           "unstable step or an energy source); largest kinetic energy in {} ({:.4g} J)",
           integrator->name(), balance, spec.run.energy_tolerance, energy_scale, integrator->time(),
           body_label(model, body), kinetic);
+      last_good.reason = "failed";
       break;
     }
-    result.checkpoint_time = integrator->time();
-    result.checkpoint_state = integrator->state();
     if (model.contacts)
       result.critical_steps.contact =
           std::min(result.critical_steps.contact, model.contacts->step_limit(integrator->state()));
@@ -226,22 +311,41 @@ SimulationResult simulate(const CaseSpec& spec, BuiltModel& model, const RunOpti
         std::max(result.max_quaternion_drift, quaternion_drift(integrator->state()));
     if (options.on_output) options.on_output(integrator->state(), t_out, frame);
     const auto now = clock::now();
+    if (options.stop_requested && options.stop_requested()) {
+      result.interrupted = true;
+      result.error = fmt::format("interrupted at t = {:.9g} s", t_out);
+      last_good = make_checkpoint("interrupted", frame + 1);
+      break;
+    }
+    if (!options.checkpoint_file.empty() && frame < frames &&
+        std::chrono::duration<double>(now - last_checkpoint).count() >=
+            options.checkpoint_interval) {
+      last_good = make_checkpoint("periodic", frame + 1);
+      write_checkpoint_file(options.checkpoint_file, with_rows(last_good));
+      last_checkpoint = clock::now();
+    }
     if (options.progress &&
         std::chrono::duration<double>(now - last_report).count() > options.progress_interval) {
-      const double wall = std::chrono::duration<double>(now - wall0).count();
-      const double eta = wall * (duration - t_out) / t_out;
+      const double elapsed = std::chrono::duration<double>(now - wall0).count();
+      const double t_start = result.rows[static_cast<std::size_t>(first_frame - 1)][0];
+      const double eta = elapsed * (duration - t_out) / std::max(t_out - t_start, 1e-300);
       *options.progress << fmt::format(
           "[fiberdem] t = {:.4g} / {:.4g} s ({:.1f} %), wall {:.1f} s, ETA {:.1f} s, steps {}\n",
-          t_out, duration, 100.0 * t_out / duration, wall, eta, integrator->stats().steps);
+          t_out, duration, 100.0 * t_out / duration, wall(), eta,
+          stats_before.steps + integrator->stats().steps);
       options.progress->flush();
       last_report = now;
     }
   }
-  result.stats = integrator->stats();
+  if (!result.failed && !result.interrupted)
+    last_good = make_checkpoint("final", static_cast<int>(result.rows.size()));
+  result.checkpoint = with_rows(std::move(last_good));
+  result.checkpoint_time = result.checkpoint.time;
+  result.stats = combine_stats(stats_before, integrator->stats());
   result.final_time = integrator->time();
   result.final_state = integrator->state();
   result.energy_scale = energy_scale;
-  result.wall_time = std::chrono::duration<double>(clock::now() - wall0).count();
+  result.wall_time = wall();
   return result;
 }
 

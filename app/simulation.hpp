@@ -34,7 +34,11 @@
 #include <string>
 #include <vector>
 
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
 #include "app/case_spec.hpp"
+#include "app/checkpoint.hpp"
 #include "app/model_builder.hpp"
 #include "integrators/velocity_verlet.hpp"
 
@@ -49,6 +53,21 @@ struct RunOptions {
   /// returns their values at each sample (t0 and every output time), before on_output.
   std::vector<std::string> extra_columns;
   std::function<std::vector<double>(const State&, double t)> extra_sample;
+
+  /// Checkpoints (app/checkpoint.hpp). `checkpoint_file`: where the periodic ones go (empty:
+  /// none), every `checkpoint_interval` wall seconds (0: at every sample). `checkpoint_base`
+  /// gives what the caller records in every checkpoint (packing; inputs, by default
+  /// case_json of the case simulated); `save_recorders`, if
+  /// set, the state of its recorders at the time.
+  std::filesystem::path checkpoint_file;
+  double checkpoint_interval = 600.0;
+  RunCheckpoint checkpoint_base;
+  std::function<nlohmann::json()> save_recorders;
+  /// Continue from this checkpoint instead of starting at t0: simulate() restores the contact
+  /// history and the integrator; the caller has restored its recorders and checked the inputs.
+  const RunCheckpoint* restart = nullptr;
+  /// Polled after every output sample: true stops the run there (interrupted) with a checkpoint.
+  std::function<bool()> stop_requested;
 };
 
 struct SimulationResult {
@@ -61,13 +80,16 @@ struct SimulationResult {
   double explicit_step = 0.0;  ///< explicit method's step, s (0 for the implicit ones)
   double wall_time = 0.0;      ///< s
   bool failed = false;
-  std::string error;        ///< what failed (when failed)
-  double final_time = 0.0;  ///< last time reached, s (the last row of `rows`)
+  bool interrupted = false;  ///< stop_requested() stopped it (not failed)
+  std::string error;         ///< what failed (when failed)
+  double final_time = 0.0;   ///< last time reached, s (the last row of `rows`)
   State final_state;
-  /// Last good state, for the checkpoint: the final state, except when the energy check
-  /// failed, where it is the last sample that passed (one output interval earlier).
+  /// The checkpoint to leave (app/checkpoint.hpp): the final state ("final"), the stop of an
+  /// interrupted run, the last accepted step of a solver failure, or, when the energy check
+  /// failed, the last periodic checkpoint before it (or the start). Its time is that of the
+  /// last output sample it holds.
+  RunCheckpoint checkpoint;
   double checkpoint_time = 0.0;
-  State checkpoint_state;
   double max_quaternion_drift = 0.0;  ///< max | |q| - 1 | over the samples
   double energy_scale = 0.0;          ///< E_s at the last sample, J (see above)
   double max_energy_imbalance = 0.0;  ///< max over the samples of |energy.balance| / E_s
@@ -78,8 +100,11 @@ struct SimulationResult {
 };
 
 /// Runs the case to run.duration. Solver failures and the energy check do not throw: the
-/// result says `failed`, keeps the samples so far and the last good state.
-SimulationResult simulate(const CaseSpec& spec, BuiltModel& model, const RunOptions& options = {});
+/// result says `failed`, keeps the samples so far and the checkpoint to leave. Throws
+/// std::runtime_error for a restart checkpoint that does not fit the model or the case, and
+/// when a periodic checkpoint cannot be written.
+SimulationResult simulate(const CaseSpec& spec, BuiltModel& model,
+                          const RunOptions& options = RunOptions());
 
 /// Column names of the time series of a system (README, Outputs), with `extra` before the
 /// energies.

@@ -2,6 +2,8 @@
 
 namespace fiberdem {
 
+using nlohmann::json;
+
 nlohmann::json material_json(const MaterialSpec& m) {
   return {{"density", m.density},
           {"youngs_modulus", m.youngs_modulus},
@@ -29,6 +31,98 @@ nlohmann::json packing_json(const PackingSpec& p, double integrator_contact_frac
           {"rest_kinetic_fraction", p.rest_kinetic_fraction},
           {"rest_force_tolerance", p.rest_force_tolerance},
           {"contact_fraction", p.contact_fraction.value_or(integrator_contact_fraction)}};
+}
+
+namespace {
+
+json vec3(const Vector3& a) {
+  return json::array({a[0], a[1], a[2]});
+}
+
+}  // namespace
+
+json case_json(const CaseSpec& c) {
+  json j;
+  j["source"] = c.source;
+  j["run"] = {{"duration", c.run.duration},
+              {"output_interval", c.run.output_interval},
+              {"seed", c.run.seed},
+              {"gravity", vec3(c.run.gravity)},
+              {"global_damping", c.run.global_damping},
+              {"energy_tolerance", c.run.energy_tolerance},
+              {"checkpoint_interval", c.run.checkpoint_interval}};
+  json integ = {{"method", c.integrator.method},
+                {"linear_solver", c.integrator.linear_solver},
+                {"rtol", c.integrator.rtol},
+                {"safety", c.integrator.safety},
+                {"contact_fraction", c.integrator.contact_fraction}};
+  // Absolute tolerances as given; unset ones are derived (summary.json "integrator.atol" has
+  // the resolved values).
+  json atol = json::object();
+  const AbsoluteTolerances& a = c.integrator.atol;
+  for (const auto& [name, v] : {std::pair{"position", a.position},
+                                {"orientation", a.orientation},
+                                {"velocity", a.velocity},
+                                {"angular_velocity", a.angular_velocity}})
+    if (v) atol[name] = *v;
+  integ["atol"] = atol;
+  if (c.integrator.dt) integ["dt"] = *c.integrator.dt;
+  if (c.integrator.max_step) integ["max_step"] = *c.integrator.max_step;
+  if (c.integrator.order) integ["order"] = *c.integrator.order;
+  j["integrator"] = integ;
+  for (const auto& [name, m] : c.materials) j["materials"][name] = material_json(m);
+  j["fibers"] = json::array();
+  for (const FiberSpec& f : c.fibers)
+    j["fibers"].push_back({{"material", f.material},
+                           {"radius", f.radius},
+                           {"start", vec3(f.start)},
+                           {"end", vec3(f.end)},
+                           {"elements", f.elements},
+                           {"clamp", f.clamp == Clamp::start ? "start"
+                                     : f.clamp == Clamp::end ? "end"
+                                                             : "none"},
+                           {"velocity", vec3(f.velocity)}});
+  j["spheres"] = json::array();
+  for (const SphereSpec& sp : c.spheres)
+    j["spheres"].push_back({{"material", sp.material},
+                            {"radius", sp.radius},
+                            {"position", vec3(sp.position)},
+                            {"velocity", vec3(sp.velocity)},
+                            {"angular_velocity", vec3(sp.angular_velocity)},
+                            {"fixed", sp.fixed}});
+  j["planes"] = json::array();
+  for (const PlaneSpec& pl : c.planes) {
+    json plane = {{"name", pl.name},
+                  {"point", vec3(pl.point)},
+                  {"normal", vec3(pl.normal)},
+                  {"material", pl.material}};
+    if (pl.mass) plane["mass"] = *pl.mass;
+    j["planes"].push_back(plane);
+  }
+  j["cylinders"] = json::array();
+  for (const CylinderSpec& cy : c.cylinders)
+    j["cylinders"].push_back({{"name", cy.name},
+                              {"point", vec3(cy.point)},
+                              {"axis", vec3(cy.axis)},
+                              {"radius", cy.radius},
+                              {"material", cy.material}});
+  j["loads"] = json::array();
+  for (const LoadSpec& l : c.loads)
+    j["loads"].push_back({{"fiber", l.fiber},
+                          {"at", l.at == LoadPoint::end ? "end" : "start"},
+                          {"force", vec3(l.force)},
+                          {"moment", vec3(l.moment)},
+                          {"ramp", l.ramp}});
+  if (c.packing) j["packing"] = packing_json(*c.packing, c.integrator.contact_fraction);
+  if (c.bed) j["bed"] = {{"file", c.bed->file}};
+  if (c.impact)
+    j["impact"] = {{"ball_diameter", c.impact->ball_diameter},
+                   {"ball_speed", c.impact->ball_speed},
+                   {"ball_gap", c.impact->ball_gap},
+                   {"ball_material", c.impact->ball_material},
+                   {"layers", c.impact->layers}};
+  j["output"] = {{"dir", c.output.dir}, {"vtk", c.output.vtk}};
+  return j;
 }
 
 }  // namespace fiberdem

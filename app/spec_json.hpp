@@ -16,4 +16,7 @@ nlohmann::json material_json(const MaterialSpec& m);
 /// the integrator's).
 nlohmann::json packing_json(const PackingSpec& p, double integrator_contact_fraction);
 
+/// The resolved case (summary.json's "inputs", a checkpoint's "inputs").
+nlohmann::json case_json(const CaseSpec& c);
+
 }  // namespace fiberdem

@@ -77,6 +77,31 @@ class ImexNewmarkIntegrator final : public Integrator {
     return s;
   }
 
+  IntegratorSnapshot snapshot() const override {
+    return {name(),
+            t_,
+            state_,
+            ledger_,
+            sampler_.t_output,
+            sampler_.output,
+            sampler_.ledger_output,
+            {bond_, contact_}};
+  }
+
+  /// The Newton matrix is rebuilt at the first step (a fresh linearisation, as at the start).
+  void restore(const IntegratorSnapshot& s) override {
+    check_snapshot(s, name(), state_.size(), 2);
+    t_ = s.t;
+    state_ = s.state;
+    ledger_ = s.ledger;
+    bond_ = s.forces[0];
+    contact_ = s.forces[1];
+    powers_ = LedgerPowers::of(bond_) + LedgerPowers::of(contact_);
+    sampler_.t_output = s.output_t;
+    sampler_.output = s.output_state;
+    sampler_.ledger_output = s.output_ledger;
+  }
+
   void advance_to(double t_out) override {
     advance_one_step_method(
         t_out, cap_, system_, state_, t_, ledger_, sampler_, stats_,

@@ -37,6 +37,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "integrators/energy_ledger.hpp"
 #include "model/mechanical_system.hpp"
@@ -95,6 +96,34 @@ struct SolverStats {
   int current_order = 0;
 };
 
+/// Counters of a run that was continued from a checkpoint: `earlier` up to the checkpoint, then
+/// `later` from the integrator made there (counts add; min and max steps combine; the last step
+/// and the order are later's).
+SolverStats combine_stats(const SolverStats& earlier, const SolverStats& later);
+
+/// Where an integrator stands, for checkpoints (app/checkpoint.hpp). `t`, `state` and `ledger`
+/// are the method's own: a one-step method (explicit, imex) is up to one step ahead of the last
+/// output sample, which `output_*` hold (what time(), state() and ledger() report). `forces` are
+/// what a method carries from one step to the next and cannot recompute from the state: explicit,
+/// the forces at `state` as its last step evaluated them (damping at the predicted velocity);
+/// imex, the Newmark-consistent bond part, then the contact part. The contact history is the
+/// system's, saved apart (ContactModel::saved_history()).
+struct IntegratorSnapshot {
+  std::string method;
+  double t = 0.0;
+  State state;
+  EnergyLedger ledger;
+  double output_t = 0.0;
+  State output_state;
+  EnergyLedger output_ledger;
+  std::vector<Forces> forces;
+};
+
+/// Throws std::invalid_argument unless `s` is of `method`, for `bodies` bodies, with `forces`
+/// force sets (for the integrators' restore()).
+void check_snapshot(const IntegratorSnapshot& s, const std::string& method, std::size_t bodies,
+                    std::size_t forces);
+
 /// A solver failure: what failed, and at which simulated time.
 struct IntegrationError : std::runtime_error {
   IntegrationError(const std::string& what, double time) : std::runtime_error(what), t(time) {}
@@ -113,6 +142,15 @@ class Integrator {
   virtual std::string name() const = 0;
   /// Energy ledger (energy_ledger.hpp) at time().
   virtual EnergyLedger ledger() const = 0;
+  /// Where the integrator stands (see IntegratorSnapshot).
+  virtual IntegratorSnapshot snapshot() const = 0;
+  /// Continues from `s`, a snapshot of an integrator of the same method. This integrator must have
+  /// been made at (s.state, s.t), with the system's contact history restored to that state.
+  /// explicit then continues bit for bit; imex relinearises its Newton matrix, and the SUNDIALS
+  /// methods start their history afresh (order 1, a new Jacobian): they continue to their
+  /// tolerance. Statistics are not restored (combine_stats). Throws std::invalid_argument when
+  /// `s` does not fit.
+  virtual void restore(const IntegratorSnapshot& s) = 0;
   double dissipated_energy() const { return ledger().dissipated; }
   double external_work() const { return ledger().external_work; }
 };

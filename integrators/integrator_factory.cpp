@@ -1,5 +1,6 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
+#include <algorithm>
 #include <cmath>
 
 #include "integrators/arkode_integrator.hpp"
@@ -19,6 +20,44 @@ Tolerances resolve_tolerances(const IntegratorSettings& s, const MechanicalSyste
   t.velocity = s.atol_velocity.value_or(t.position * sys.rate_scale());
   t.angular_velocity = s.atol_angular_velocity.value_or(t.orientation * sys.rate_scale());
   return t;
+}
+
+SolverStats combine_stats(const SolverStats& earlier, const SolverStats& later) {
+  SolverStats s = later;
+  s.steps += earlier.steps;
+  s.failed_steps += earlier.failed_steps;
+  s.rhs_evaluations += earlier.rhs_evaluations;
+  s.jacobian_evaluations += earlier.jacobian_evaluations;
+  s.newton_iterations += earlier.newton_iterations;
+  s.newton_failures += earlier.newton_failures;
+  s.linear_setups += earlier.linear_setups;
+  s.linear_iterations += earlier.linear_iterations;
+  s.explicit_substeps += earlier.explicit_substeps;
+  s.stability_limited_steps += earlier.stability_limited_steps;
+  s.quaternion_renormalisations += earlier.quaternion_renormalisations;
+  if (earlier.min_step > 0.0)
+    s.min_step =
+        later.min_step > 0.0 ? std::min(earlier.min_step, later.min_step) : earlier.min_step;
+  s.max_step = std::max(earlier.max_step, later.max_step);
+  if (later.steps == 0) s.last_step = earlier.last_step, s.current_order = earlier.current_order;
+  return s;
+}
+
+/// A snapshot's method-specific parts must fit the integrator that restores them.
+void check_snapshot(const IntegratorSnapshot& s, const std::string& method, std::size_t bodies,
+                    std::size_t forces) {
+  const auto fits = [&](const State& st) { return st.size() == bodies; };
+  if (s.method != method)
+    throw std::invalid_argument(
+        fmt::format("checkpoint of method {} cannot continue as {}", s.method, method));
+  if (!fits(s.state) || !fits(s.output_state) || s.forces.size() != forces)
+    throw std::invalid_argument(
+        fmt::format("{} checkpoint: {} bodies and {} force sets, expected {} and {}", method,
+                    s.state.size(), s.forces.size(), bodies, forces));
+  for (const Forces& f : s.forces)
+    if (f.force.size() != bodies || f.torque.size() != bodies)
+      throw std::invalid_argument(
+          fmt::format("{} checkpoint: a force set of the wrong size", method));
 }
 
 const std::vector<IntegratorMethod>& integrator_methods() {

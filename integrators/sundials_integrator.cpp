@@ -77,6 +77,20 @@ SundialsIntegrator::SundialsIntegrator(MechanicalSystem& system, const State& in
   last_powers_ = LedgerPowers::of(ode_.forces());
 }
 
+IntegratorSnapshot SundialsIntegrator::snapshot() const {
+  return {name(), t_, state_, ledger_, t_, state_, ledger_, {}};
+}
+
+void SundialsIntegrator::restore(const IntegratorSnapshot& s) {
+  check_snapshot(s, name(), state_.size(), 0);
+  if (s.t != t_)
+    throw std::invalid_argument(
+        fmt::format("{} checkpoint at t = {:.17g} s restored into an integrator made at t = "
+                    "{:.17g} s",
+                    name(), s.t, t_));
+  ledger_ = s.ledger;
+}
+
 void SundialsIntegrator::fill_tolerances(N_Vector atol) const {
   const std::vector<double> a = tolerance_vector(system_.body_count(), tolerances_);
   std::copy(a.begin(), a.end(), N_VGetArrayPointer(atol));

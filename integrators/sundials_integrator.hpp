@@ -103,6 +103,10 @@ class SundialsIntegrator : public Integrator {
   double time() const final { return t_; }
   const State& state() const final { return state_; }
   EnergyLedger ledger() const final { return ledger_; }
+  /// The solvers land on every output time: the snapshot is the state there, and a restore
+  /// keeps the ledger (this integrator was made at that state: a fresh BDF or ARK history).
+  IntegratorSnapshot snapshot() const final;
+  void restore(const IntegratorSnapshot& s) final;
 
  protected:
   SundialsIntegrator(MechanicalSystem& system, const State& initial, double t0,

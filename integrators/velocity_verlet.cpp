@@ -112,6 +112,22 @@ std::vector<Vec3> VelocityVerletIntegrator::accelerations() const {
   return a;
 }
 
+IntegratorSnapshot VelocityVerletIntegrator::snapshot() const {
+  return {name(),   t_, state_, ledger_, sampler_.t_output, sampler_.output, sampler_.ledger_output,
+          {forces_}};
+}
+
+void VelocityVerletIntegrator::restore(const IntegratorSnapshot& s) {
+  check_snapshot(s, name(), state_.size(), 1);
+  t_ = s.t;
+  state_ = s.state;
+  ledger_ = s.ledger;
+  forces_ = s.forces[0];
+  sampler_.t_output = s.output_t;
+  sampler_.output = s.output_state;
+  sampler_.ledger_output = s.output_ledger;
+}
+
 void VelocityVerletIntegrator::advance_to(double t_out) {
   if (!(t_out > sampler_.t_output)) return;
   advance_one_step_method(

@@ -33,6 +33,9 @@ class VelocityVerletIntegrator final : public Integrator {
   std::string name() const override { return "explicit"; }
   EnergyLedger ledger() const override { return sampler_.ledger_output; }
 
+  IntegratorSnapshot snapshot() const override;
+  void restore(const IntegratorSnapshot& s) override;
+
   double step_size() const { return dt_; }
 
  private:

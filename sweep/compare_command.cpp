@@ -7,7 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/analysis_script.hpp"
-#include "sweep/json_files.hpp"
+#include "app/json_files.hpp"
 
 namespace fiberdem {
 

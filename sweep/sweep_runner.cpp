@@ -14,9 +14,9 @@
 #include <thread>
 
 #include "app/case_file.hpp"
+#include "app/json_files.hpp"
 #include "app/packing.hpp"
 #include "app/packing_file.hpp"
-#include "sweep/json_files.hpp"
 #include "sweep/process_pool.hpp"
 
 namespace fiberdem {
@@ -29,6 +29,21 @@ namespace {
 volatile std::sig_atomic_t g_signal = 0;
 extern "C" void on_signal(int sig) {
   g_signal = sig;
+}
+
+/// The checkpoint a point's last run left when it was stopped by a signal (`<dir>.failed/`,
+/// reason "interrupted") or killed (`<dir>.partial/`, a periodic one), to continue from; empty
+/// if none. A failed run's checkpoint is not used: the same settings would fail again.
+std::string resumable_checkpoint(const fs::path& point_dir) {
+  for (const auto& [suffix, reason] :
+       {std::pair{".failed", "interrupted"}, std::pair{".partial", "periodic"}}) {
+    const fs::path file = fs::path(point_dir.string() + suffix) / "checkpoint.json";
+    std::error_code ec;
+    if (!fs::exists(file, ec)) continue;
+    const json c = read_json_or_null(file);
+    if (c.is_object() && c.value("reason", std::string()) == reason) return file.string();
+  }
+  return "";
 }
 
 /// A path as a TOML string, for a --set value.
@@ -276,7 +291,14 @@ SweepCounts run_points(const SweepPlan& plan, const std::vector<PointTask>& task
           }
           continue;
         }
-        std::vector<std::string> argv{exe.string(), "run", plan.base.string(), "--set"};
+        std::vector<std::string> argv{exe.string(), "run", plan.base.string()};
+        const std::string resume = resumable_checkpoint(plan.dir / "points" / plan.points[i].name);
+        if (!resume.empty()) {
+          argv.insert(argv.end(), {"--restart", resume});
+          progress << fmt::format("[fiberdem sweep] point {} continues from {}\n",
+                                  plan.points[i].name, resume);
+        }
+        argv.emplace_back("--set");
         argv.insert(argv.end(), tasks[i].overrides.begin(), tasks[i].overrides.end());
         record(i, "running", -1, 0.0, "");
         job_pack.emplace_back();

@@ -1,6 +1,6 @@
 #include "sweep/sweep_table.hpp"
 
-#include "sweep/json_files.hpp"
+#include "app/json_files.hpp"
 
 #include <fmt/format.h>
 
@@ -117,7 +117,7 @@ SweepTableCounts write_sweep_table(const SweepPlan& plan, const std::vector<Poin
       status = "failed";
       row["error"] = "the point's directory holds results made with other settings";
       ++counts.failed;
-    } else if (record.value("status", "") == "failed") {
+    } else if (record.is_object() && record.value("status", "") == "failed") {
       status = "failed";
       row["error"] = record.value("error", "");
       ++counts.failed;

@@ -10,13 +10,23 @@ gtest_discover_tests(fiberdem_tests DISCOVERY_TIMEOUT 60)
 # The quick verification subset and a smoke run of every shipped case, through the executable.
 add_test(NAME verify_quick COMMAND fiberdem verify --quick --report-dir
          ${CMAKE_BINARY_DIR}/verification-quick)
-set_tests_properties(verify_quick PROPERTIES TIMEOUT 900)
+# Two benchmark threads (OMP_NUM_THREADS), and CTest counts both against -j.
+set_tests_properties(verify_quick PROPERTIES TIMEOUT 900 PROCESSORS 2 ENVIRONMENT OMP_NUM_THREADS=2)
 
 find_program(FIBERDEM_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 add_test(NAME smoke_cases
          COMMAND ${FIBERDEM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/smoke_cases.py
                  $<TARGET_FILE:fiberdem> ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/smoke)
 set_tests_properties(smoke_cases PROPERTIES TIMEOUT 900)
+
+# Checkpoints, restarts and failure paths through the executable (diskfull needs a tmpfs: it is
+# skipped where mounting one is not allowed).
+foreach(part interrupt kill failures sweep dryrun diskfull)
+  add_test(NAME restart_${part}
+           COMMAND ${FIBERDEM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/restart_cases.py
+                   $<TARGET_FILE:fiberdem> ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/restart-tests ${part})
+  set_tests_properties(restart_${part} PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
+endforeach()
 
 # Sweeps through the executable: resume and failures, two launcher ranks, a tiny impact sweep,
 # the method comparison's references.

@@ -86,29 +86,37 @@ TEST(BlowupStop, AnUnaccountedEnergySourceStopsTheRunNamingTimeAndBody) {
     EXPECT_NE(r.error.find("exceeds 0.5 x energy scale"), std::string::npos);
     EXPECT_NE(r.error.find(fmt::format("at t = {:.9g} s", r.final_time)), std::string::npos);
     EXPECT_NE(r.error.find("largest kinetic energy in fiber 0 element 2"), std::string::npos);
-    // The failing sample is in the time series; the checkpoint is the sample before it.
+    // The failing sample is in the time series; the checkpoint is the last periodic one: with
+    // none written, the start.
     EXPECT_DOUBLE_EQ(r.rows.back()[0], r.final_time);
-    EXPECT_NEAR(r.checkpoint_time, r.final_time - 1e-4, 1e-12);
+    EXPECT_EQ(r.checkpoint_time, 0.0);
+    EXPECT_EQ(r.checkpoint.reason, "failed");
     EXPECT_GT(r.max_energy_imbalance, spec.run.energy_tolerance);
   }
 }
 
-TEST(BlowupStop, TheCheckpointHoldsTheLastGoodSample) {
+TEST(BlowupStop, WithCheckpointsAtEverySampleTheCheckpointIsTheLastGoodSample) {
   const CaseSpec spec = parse_case(kDriftingFiber, "drift.toml", {"integrator.method=cvode"});
   BuiltModel model = build_model(spec);
   const int driven = model.system->fibers()[0].first_body + 2;
   const double mass = model.system->inertia()[static_cast<std::size_t>(driven)].mass;
   model.system->set_explicit_model(std::make_unique<EnergySource>(driven, mass, kGamma));
-  const SimulationResult r = simulate(spec, model);
-  ASSERT_TRUE(r.failed);
   const auto file = std::filesystem::temp_directory_path() / "fiberdem_blowup_checkpoint.json";
-  write_checkpoint_json(file, r);
-  const nlohmann::json j = nlohmann::json::parse(std::ifstream(file));
+  RunOptions options;
+  options.checkpoint_file = file;
+  options.checkpoint_interval = 0.0;
+  const SimulationResult r = simulate(spec, model, options);
+  ASSERT_TRUE(r.failed);
+  EXPECT_NEAR(r.checkpoint_time, r.final_time - 1e-4, 1e-12);
+  ASSERT_EQ(r.checkpoint.rows.size() + 1, r.rows.size());
+  // The file written at that sample is the checkpoint the run leaves.
+  const RunCheckpoint written = read_checkpoint_file(file);
   std::filesystem::remove(file);
-  EXPECT_DOUBLE_EQ(j["time"].get<double>(), r.checkpoint_time);
+  EXPECT_EQ(written.time, r.checkpoint_time);
+  EXPECT_EQ(written.rows, r.checkpoint.rows);
   const auto d = static_cast<std::size_t>(driven);
-  EXPECT_DOUBLE_EQ(j["bodies"][d]["v"][1].get<double>(), r.checkpoint_state.v[d].y());
-  EXPECT_LT(r.checkpoint_state.v[d].norm(), r.final_state.v[d].norm());
+  EXPECT_EQ(written.integrator.state.v[d], r.checkpoint.integrator.state.v[d]);
+  EXPECT_LT(written.integrator.state.v[d].norm(), r.final_state.v[d].norm());
 }
 
 /// The drifting fiber with the energy source (or sink, gamma < 0), run by cvode.

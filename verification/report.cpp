@@ -1,5 +1,7 @@
 #include "verification/report.hpp"
 
+#include "app/analysis_script.hpp"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -112,10 +114,12 @@ void write_curve(const std::filesystem::path& dir, const Curve& c) {
 /// Runs plot_report.py on the folder; returns a one-line status for the report.
 std::string plot_curves(const std::filesystem::path& dir) {
   const std::string python = "/usr/bin/python3";
-  const std::filesystem::path script =
-      std::filesystem::path(FIBERDEM_SOURCE_DIR) / "verification" / "plot_report.py";
+  const auto located = locate_script("verification/plot_report.py");
   if (!std::filesystem::exists(python)) return "plots not made: " + python + " not found";
-  if (!std::filesystem::exists(script)) return "plots not made: " + script.string() + " not found";
+  if (!located)
+    return "plots not made: verification/plot_report.py is not beside the executable "
+           "(share/fiberdem/; set FIBERDEM_SCRIPTS_DIR)";
+  const std::filesystem::path script = *located;
   const std::string cmd = fmt::format("'{}' '{}' '{}' > '{}' 2>&1", python, script.string(),
                                       dir.string(), (dir / "plot.log").string());
   const int rc = std::system(cmd.c_str());

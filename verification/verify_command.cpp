@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <exception>
 #include <filesystem>
 #include <iostream>
@@ -51,7 +52,12 @@ int verify_command(const VerifyOptions& options) {
   std::vector<Benchmark> benchmarks = beam_benchmarks();
   for (Benchmark& b : contact_benchmarks()) benchmarks.push_back(std::move(b));
   for (Benchmark& b : fiber_contact_benchmarks()) benchmarks.push_back(std::move(b));
-  const unsigned threads = std::clamp(std::thread::hardware_concurrency(), 1u, 16u);
+  // Benchmarks run side by side, one per thread: as many as cores, or OMP_NUM_THREADS when set
+  // (CTest reserves the verify_quick test's processors, so `ctest -j` does not oversubscribe).
+  unsigned threads = std::thread::hardware_concurrency();
+  if (const char* env = std::getenv("OMP_NUM_THREADS"); env && std::atoi(env) > 0)
+    threads = static_cast<unsigned>(std::atoi(env));
+  threads = std::clamp(threads, 1u, 16u);
   Runner runner(report, std::cerr, threads);
   int selected = 0;
   for (const Benchmark& b : benchmarks) {

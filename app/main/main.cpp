@@ -42,6 +42,14 @@ int main(int argc, char** argv) {
                    "Override a case key, e.g. --set materials.resin.bond_modulus=1e6")
       ->take_all();
   run_cmd->add_flag("-q,--quiet", run.quiet, "No progress output");
+  run_cmd
+      ->add_option("--restart", run.restart,
+                   "Continue from a checkpoint (checkpoint.json of a stopped, failed or finished "
+                   "run of this case)")
+      ->check(CLI::ExistingFile);
+  run_cmd->add_flag("--dry-run", run.dry_run,
+                    "Validate the case, print it resolved with memory and time estimates; run "
+                    "nothing");
 
   fiberdem::PackCommandOptions pack;
   auto* pack_cmd = app.add_subcommand(
@@ -85,7 +93,12 @@ int main(int argc, char** argv) {
   bench_cmd->add_option("--filter", bench.filter, "Only benchmarks whose name contains this");
 #endif
 
-  CLI11_PARSE(app, argc, argv);
+  // A bad command line is bad input: CLI11 prints why, and the exit code is 1 (0 for --help).
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 1;
+  }
   // The commands report bad input (exit 1) and solver failures (exit 2) themselves; anything
   // that still escapes (a file operation after validation, an allocation) is a failure of the
   // run, exit 2, never std::terminate.
