@@ -50,9 +50,12 @@ def plot_forces(run, summary):
                        label="after the ball's second hit")
         ax.plot([1e3 * w["t_S_peak"]], [w["F_S_peak"]], "v", color="tab:red")
         ax.plot([1e3 * w["t_R_peak"]], [w["F_R_peak"]], "v", color="tab:blue")
+        def shown(key, fmt):  # an undefined metric is null in summary.json
+            return "undefined" if w.get(key) is None else format(w[key], fmt)
+
         ax.set_title(
-            f"$v_w$ = {w['v_w']:.3g} m/s, $v_{{pk}}$ = {w['v_pk']:.3g} m/s, "
-            f"$\\alpha$ = {w['alpha']:.3f}",
+            f"$v_w$ = {shown('v_w', '.3g')} m/s, $v_{{pk}}$ = {shown('v_pk', '.3g')} m/s, "
+            f"$\\alpha$ = {shown('alpha', '.3f')}",
             fontsize=10,
         )
     else:

@@ -428,6 +428,7 @@ RunSpec read_run(const TableReader& r) {
   run.energy_tolerance = r.opt_number("energy_tolerance", kPositive).value_or(run.energy_tolerance);
   run.checkpoint_interval =
       r.opt_number("checkpoint_interval", kNonNegative).value_or(run.checkpoint_interval);
+  run.max_overlap = r.opt_number("max_overlap", kPositive).value_or(run.max_overlap);
   return run;
 }
 
@@ -658,7 +659,7 @@ CaseSpec read_case(const Context& ctx, const toml::table& document) {
   spec.source = ctx.source();
   spec.run = read_run(root.table("run", {"duration", "output_interval", "seed", "gravity",
                                          "global_damping", "energy_tolerance",
-                                         "checkpoint_interval"}));
+                                         "checkpoint_interval", "max_overlap"}));
   spec.integrator = read_integrator(
       root.table("integrator", {"method", "linear_solver", "rtol", "atol", "dt", "safety",
                                 "max_step", "order", "contact_fraction"}));

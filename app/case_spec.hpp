@@ -24,6 +24,9 @@ struct RunSpec {
   /// Wall seconds between periodic checkpoints (app/checkpoint.hpp), >= 0; 0: at every output
   /// sample (for tests: it writes the whole time series each time).
   double checkpoint_interval = 600.0;
+  /// The run stops as failed when a contact's overlap exceeds this fraction of its curvature
+  /// radius R* at an output sample (interpenetration: app/simulation.hpp), > 0.
+  double max_overlap = 1.0;
 };
 
 /// Absolute tolerances; unset ones are derived from the system's length and rate scales.

@@ -91,6 +91,7 @@ void write_checkpoint_file(const std::filesystem::path& file, const RunCheckpoin
               {"energy_scale", c.energy_scale},
               {"max_energy_imbalance", number_or_null(c.max_energy_imbalance)},
               {"max_quaternion_drift", c.max_quaternion_drift},
+              {"max_overlap_ratio", number_or_null(c.max_overlap_ratio)},
               {"contact_critical_step", number_or_null(c.contact_critical_step)},
               {"wall_time", c.wall_time}};
   j["columns"] = c.columns;
@@ -154,6 +155,7 @@ RunCheckpoint read_checkpoint_file(const std::filesystem::path& file) {
   c.energy_scale = r.number(run, "energy_scale", "run");
   c.max_energy_imbalance = nan_or("max_energy_imbalance");
   c.max_quaternion_drift = r.number(run, "max_quaternion_drift", "run");
+  c.max_overlap_ratio = nan_or("max_overlap_ratio");
   c.contact_critical_step = nan_or("contact_critical_step");
   if (std::isnan(c.contact_critical_step))
     c.contact_critical_step = std::numeric_limits<double>::infinity();

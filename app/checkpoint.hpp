@@ -23,7 +23,8 @@
 ///   time         s, simulated time of the last output sample (frame next_frame - 1)
 ///   next_frame   the output frame the run continues with
 ///   run          {e0, energy_scale, max_energy_imbalance, max_quaternion_drift,
-///                contact_critical_step, wall_time}: the run loop's running values
+///                max_overlap_ratio, contact_critical_step, wall_time}: the run loop's running
+///                values
 ///   columns, rows  the time series so far (rows of numbers, null for NaN)
 ///   stats        solver statistics so far (summary.json's solver_statistics)
 ///   integrator   {method, t, state, ledger, output_t, output_state, output_ledger, forces}:
@@ -57,6 +58,7 @@ struct RunCheckpoint {
   double energy_scale = 0.0;
   double max_energy_imbalance = 0.0;
   double max_quaternion_drift = 0.0;
+  double max_overlap_ratio = 0.0;
   double contact_critical_step = 0.0;
   double wall_time = 0.0;
   std::vector<std::string> columns;

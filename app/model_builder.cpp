@@ -105,6 +105,7 @@ void add_contact_bodies(const CaseSpec& spec, BuiltModel& built) {
       w.material = material_index(pl.material);
       wall_planes.emplace_back(pl.name, static_cast<int>(walls.size()));
       walls.push_back(w);
+      built.wall_labels.push_back(fmt::format("plane '{}'", pl.name));
     }
   }
   for (const CylinderSpec& c : spec.cylinders) {
@@ -113,6 +114,7 @@ void add_contact_bodies(const CaseSpec& spec, BuiltModel& built) {
     w.cylinder = Cylinder{to_vec3(c.point), to_vec3(c.axis).normalized(), c.radius};
     w.material = material_index(c.material);
     walls.push_back(w);
+    built.wall_labels.push_back(fmt::format("cylinder '{}'", c.name));
   }
 
   // target_normal_forces(): plate bodies in body order, then walls.

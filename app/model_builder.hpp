@@ -18,6 +18,9 @@ struct BuiltModel {
   std::vector<std::pair<std::string, int>> plate_bodies;  ///< (name, body) of [[planes]] with mass
   /// plane.<name>.force: index into ContactModel::target_normal_forces() per [[planes]] entry
   std::vector<std::pair<std::string, std::size_t>> plane_targets;
+  /// What each static contact wall is, in the contact model's order: "plane 'floor'",
+  /// "cylinder 'container'" (for messages)
+  std::vector<std::string> wall_labels;
   /// timeseries.csv gets fiber<i>.tip.{x,y,z} columns (off for packed beds: too many fibers)
   bool record_fiber_tips = true;
 };

@@ -91,6 +91,7 @@ void write_summary_json(const std::filesystem::path& file, const CaseSpec& spec,
   j["max_quaternion_norm_drift"] = r.max_quaternion_drift;
   j["energy_scale_J"] = r.energy_scale;
   j["max_energy_balance_over_scale"] = finite_or_null(r.max_energy_imbalance);
+  j["max_overlap_over_curvature_radius"] = finite_or_null(r.max_overlap_ratio);
   if (r.failed) j["checkpoint_time_s"] = r.checkpoint_time;
   if (!r.rows.empty()) {
     json final;

@@ -170,6 +170,12 @@ void save_contacts(const BuiltModel& model, RunCheckpoint& c) {
 
 }  // namespace
 
+std::string contact_wall_label(const BuiltModel& model, int wall) {
+  return wall >= 0 && static_cast<std::size_t>(wall) < model.wall_labels.size()
+             ? model.wall_labels[static_cast<std::size_t>(wall)]
+             : fmt::format("wall {}", wall);
+}
+
 SimulationResult simulate(const CaseSpec& spec, BuiltModel& model, const RunOptions& options) {
   using clock = std::chrono::steady_clock;
   const auto wall0 = clock::now();
@@ -228,6 +234,7 @@ SimulationResult simulate(const CaseSpec& spec, BuiltModel& model, const RunOpti
     energy_scale = restart->energy_scale;
     result.max_energy_imbalance = restart->max_energy_imbalance;
     result.max_quaternion_drift = restart->max_quaternion_drift;
+    result.max_overlap_ratio = restart->max_overlap_ratio;
     result.critical_steps.contact =
         std::min(result.critical_steps.contact, restart->contact_critical_step);
     first_frame = restart->next_frame;
@@ -256,6 +263,7 @@ SimulationResult simulate(const CaseSpec& spec, BuiltModel& model, const RunOpti
     c.energy_scale = energy_scale;
     c.max_energy_imbalance = result.max_energy_imbalance;
     c.max_quaternion_drift = result.max_quaternion_drift;
+    c.max_overlap_ratio = result.max_overlap_ratio;
     c.contact_critical_step = result.critical_steps.contact;
     c.wall_time = wall();
     c.columns = result.columns;
@@ -279,8 +287,17 @@ SimulationResult simulate(const CaseSpec& spec, BuiltModel& model, const RunOpti
       integrator->advance_to(t_out);
     } catch (const IntegrationError& e) {
       result.failed = true;
-      result.error = fmt::format("{} integrator failed at t = {:.9g} s: {}", integrator->name(),
-                                 e.t, e.what());
+      // Where: the body the method names, else the fastest one at the last good step.
+      std::string where;
+      if (e.body >= 0) {
+        where = fmt::format("; on {}", body_label(model, static_cast<std::size_t>(e.body)));
+      } else {
+        const auto [body, kinetic] = most_kinetic_body(integrator->state(), sys.inertia());
+        where = fmt::format("; largest kinetic energy at the last good step in {} ({:.4g} J)",
+                            body_label(model, body), kinetic);
+      }
+      result.error = fmt::format("{} integrator failed at t = {:.9g} s: {}{}", integrator->name(),
+                                 e.t, e.what(), where);
       // The integrator keeps its last accepted step, which the contact history matches.
       last_good = make_checkpoint("failed", frame);
       break;
@@ -304,9 +321,25 @@ SimulationResult simulate(const CaseSpec& spec, BuiltModel& model, const RunOpti
       last_good.reason = "failed";
       break;
     }
-    if (model.contacts)
+    if (model.contacts) {
+      const DeepestOverlap d = model.contacts->deepest_overlap(integrator->state());
+      result.max_overlap_ratio = std::max(result.max_overlap_ratio, d.ratio);
+      if (!(d.ratio <= spec.run.max_overlap)) {
+        result.failed = true;
+        result.error = fmt::format(
+            "{}: interpenetration at t = {:.9g} s: the contact of {} with {} at ({:.6g}, {:.6g}, "
+            "{:.6g}) m overlaps by {:.4g} m, {:.3g} of its curvature radius R* (run.max_overlap = "
+            "{:g}): the step or the contact stiffness no longer keeps the bodies apart",
+            integrator->name(), integrator->time(), body_label(model, static_cast<std::size_t>(d.body_a)),
+            d.body_b < 0 ? contact_wall_label(model, -1 - d.body_b)
+                         : body_label(model, static_cast<std::size_t>(d.body_b)),
+            d.point.x(), d.point.y(), d.point.z(), d.overlap, d.ratio, spec.run.max_overlap);
+        last_good.reason = "failed";
+        break;
+      }
       result.critical_steps.contact =
           std::min(result.critical_steps.contact, model.contacts->step_limit(integrator->state()));
+    }
     result.max_quaternion_drift =
         std::max(result.max_quaternion_drift, quaternion_drift(integrator->state()));
     if (options.on_output) options.on_output(integrator->state(), t_out, frame);

@@ -26,8 +26,21 @@
 /// ledger records (cvode, the undamped mode-1 vibration of `fiberdem verify`, E_b = 1e7: -10.6 % of
 /// E_s in 4.7 periods), which is an accuracy matter, not a blow-up; max_energy_imbalance reports
 /// both signs. The message names the balance, the bound, the simulated time and the body with the
-/// largest kinetic energy (fiber f element e, sphere i or plane 'name'); the checkpoint holds the
-/// last sample that passed.
+/// largest kinetic energy (fiber f element e, sphere i or plane 'name'); the checkpoint is the
+/// last periodic one (app/checkpoint.hpp).
+///
+/// Interpenetration stop. At every sample the deepest touching point's overlap over its pair's
+/// curvature radius R* must stay at most run.max_overlap (default 1): Hertz contact assumes
+/// delta << R*, and an overlap as large as R* (a quarter of the diameter between two crossing
+/// fibers) means that the step or the contact stiffness no longer keeps the bodies apart. The
+/// message names the two bodies, the point and the time; the checkpoint is the last periodic one.
+/// Measured deepest overlaps (summary.json max_overlap_over_curvature_radius): the default
+/// impact case 0.37, impact_demo 0.20, the 200-fiber sweep beds 0.28 (E_b = 1e2) and 0.33
+/// (E_b = 1e10), sphere_impact 0.001: the beds' contact modulus is reduced (README, Impact
+/// study), so their contacts are deep, but well within the bound.
+///
+/// Solver failures name the body where the integrator knows it (a non-finite force), else the
+/// body with the largest kinetic energy at the last good step.
 
 #include <functional>
 #include <iosfwd>
@@ -93,6 +106,7 @@ struct SimulationResult {
   double max_quaternion_drift = 0.0;  ///< max | |q| - 1 | over the samples
   double energy_scale = 0.0;          ///< E_s at the last sample, J (see above)
   double max_energy_imbalance = 0.0;  ///< max over the samples of |energy.balance| / E_s
+  double max_overlap_ratio = 0.0;     ///< max over the samples of overlap / R* (0: no contacts)
 
   /// Column index by name; throws std::out_of_range.
   std::size_t column(const std::string& name) const;
@@ -114,5 +128,7 @@ std::vector<std::string> timeseries_columns(const BuiltModel& model,
 /// What a body is, for messages: "fiber 0 element 3", "sphere 1", "plane 'top'" (a plate) or
 /// "body 7".
 std::string body_label(const BuiltModel& model, std::size_t body);
+/// What static contact wall `wall` is: "plane 'floor'", "cylinder 'container'" or "wall 2".
+std::string contact_wall_label(const BuiltModel& model, int wall);
 
 }  // namespace fiberdem

@@ -50,7 +50,8 @@ json case_json(const CaseSpec& c) {
               {"gravity", vec3(c.run.gravity)},
               {"global_damping", c.run.global_damping},
               {"energy_tolerance", c.run.energy_tolerance},
-              {"checkpoint_interval", c.run.checkpoint_interval}};
+              {"checkpoint_interval", c.run.checkpoint_interval},
+              {"max_overlap", c.run.max_overlap}};
   json integ = {{"method", c.integrator.method},
                 {"linear_solver", c.integrator.linear_solver},
                 {"rtol", c.integrator.rtol},

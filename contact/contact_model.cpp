@@ -390,6 +390,22 @@ std::vector<ContactForceSample> ContactModel::contact_forces(double t, const Sta
   return samples;
 }
 
+DeepestOverlap ContactModel::deepest_overlap(const State& s) const {
+  std::lock_guard lock(mutex_.m);
+  configure_alone(s);
+  DeepestOverlap deepest;
+  for (std::size_t ch = 0; ch < chunk_count(list_.size()); ++ch)
+    for (const Touching& tp : configuration_.chunks[ch].items) {
+      const ContactGeometry& g = tp.point.geometry;
+      const double ratio = g.overlap / g.curvature_radius;
+      if (!(ratio <= deepest.ratio)) {  // a NaN wins: it is what went wrong
+        const OutsidePair o = outside(list_.pairs()[static_cast<std::size_t>(tp.pair)]);
+        deepest = {ratio, g.overlap, o.a, o.b, g.point};
+      }
+    }
+  return deepest;
+}
+
 // --- saving and restoring the history ---------------------------------------------------------
 
 std::vector<SavedContact> ContactModel::saved_history() const {

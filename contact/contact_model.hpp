@@ -121,6 +121,17 @@ struct ContactForceSample {
   int slot = 0;                    ///< which of the pair's points (ContactPoint::slot)
 };
 
+/// The deepest touching point at a state (ContactModel::deepest_overlap()): the overlap over the
+/// pair's curvature radius R* (the Hertz strain scale: the contact radius is sqrt(R* delta)),
+/// with the pair as ContactForceSample names it. ratio 0 and bodies -1 when nothing touches.
+struct DeepestOverlap {
+  double ratio = 0.0;
+  double overlap = 0.0;  ///< m
+  int body_a = -1;
+  int body_b = -1;  ///< or -1 - w for static wall w
+  Vec3 point = Vec3::Zero();
+};
+
 /// One committed contact record (ContactModel::saved_history()), keyed by the pair (body_a,
 /// body_b, ContactForceSample's convention and orientation) and the slot. The vectors are in
 /// that orientation (b relative to a); for a wall, where the model keeps the wall first, they
@@ -162,6 +173,9 @@ class ContactModel final : public ExplicitForceModel {
   /// (pair, then point), the same for every thread count; a list rebuilt elsewhere orders it
   /// differently, so match entries by (body_a, body_b, slot).
   std::vector<ContactForceSample> contact_forces(double t, const State& s) const;
+  /// The touching point with the largest overlap / R* at s (geometry only: no force law, and no
+  /// narrow phase of its own where the last call was at s).
+  DeepestOverlap deepest_overlap(const State& s) const;
 
   /// Every committed record, sorted by (body_a, body_b, slot): the same for every thread count
   /// and every list build.

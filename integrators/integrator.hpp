@@ -124,10 +124,13 @@ struct IntegratorSnapshot {
 void check_snapshot(const IntegratorSnapshot& s, const std::string& method, std::size_t bodies,
                     std::size_t forces);
 
-/// A solver failure: what failed, and at which simulated time.
+/// A solver failure: what failed, at which simulated time, and on which body where the method
+/// knows it (-1: not one body, or unknown).
 struct IntegrationError : std::runtime_error {
-  IntegrationError(const std::string& what, double time) : std::runtime_error(what), t(time) {}
+  IntegrationError(const std::string& what, double time, int on_body = -1)
+      : std::runtime_error(what), t(time), body(on_body) {}
   double t;
+  int body;
 };
 
 class Integrator {

@@ -43,7 +43,8 @@ void VelocityVerletIntegrator::evaluate(double t, const State& s, Forces& out) {
   for (std::size_t i = 0; i < s.size(); ++i)
     if (!out.force[i].allFinite() || !out.torque[i].allFinite())
       throw IntegrationError(
-          fmt::format("explicit: non-finite force on body {} at t = {:.9g} s", i, t), t);
+          fmt::format("explicit: non-finite force on body {} at t = {:.9g} s", i, t), t,
+          static_cast<int>(i));
 }
 
 namespace {

@@ -167,6 +167,15 @@ if part == "failures":
     r = run(cantilever, "-q", *base, "--set", f"output.dir={work / 'relaxed'}",
             "--set", "run.energy_tolerance=1e9", "--restart", ck)
     expect(r.returncode == 0, "the failed run's checkpoint continues (energy check relaxed)")
+    # Interpenetration: a ball on a plane far too soft to stop it.
+    r = run(source / "cases" / "sphere_impact.toml", "-q", "--set", f"output.dir={work / 'soft'}",
+            "--set", "materials.ball.youngs_modulus=1e3", "--set",
+            "materials.plate.youngs_modulus=1e3", "--set", "integrator.method=explicit",
+            "--set", "run.duration=0.1", "--set", "run.output_interval=1e-3")
+    expect(r.returncode == 2 and "interpenetration at t =" in r.stderr and
+           "sphere 0 with plane 'floor'" in r.stderr and "run.max_overlap" in r.stderr,
+           "interpenetration: exit 2, the contact, the time and the key named")
+    expect((work / "soft.failed" / "checkpoint.json").exists(), "with a checkpoint")
     # A checkpoint of another case.
     r = run(cantilever, "-q", *base, "--set", f"output.dir={work / 'x'}",
             "--set", "materials.resin.bond_modulus=1e9", "--restart", out / "checkpoint.json")
