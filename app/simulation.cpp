@@ -330,7 +330,8 @@ SimulationResult simulate(const CaseSpec& spec, BuiltModel& model, const RunOpti
             "{}: interpenetration at t = {:.9g} s: the contact of {} with {} at ({:.6g}, {:.6g}, "
             "{:.6g}) m overlaps by {:.4g} m, {:.3g} of its curvature radius R* (run.max_overlap = "
             "{:g}): the step or the contact stiffness no longer keeps the bodies apart",
-            integrator->name(), integrator->time(), body_label(model, static_cast<std::size_t>(d.body_a)),
+            integrator->name(), integrator->time(),
+            body_label(model, static_cast<std::size_t>(d.body_a)),
             d.body_b < 0 ? contact_wall_label(model, -1 - d.body_b)
                          : body_label(model, static_cast<std::size_t>(d.body_b)),
             d.point.x(), d.point.y(), d.point.z(), d.overlap, d.ratio, spec.run.max_overlap);
