@@ -57,19 +57,18 @@ json case_json(const CaseSpec& c) {
                 {"rtol", c.integrator.rtol},
                 {"safety", c.integrator.safety},
                 {"contact_fraction", c.integrator.contact_fraction}};
-  // Absolute tolerances as given; unset ones are derived (summary.json "integrator.atol" has
-  // the resolved values).
-  json atol = json::object();
+  // Every key, with null where the value is derived from the system at run time (summary.json
+  // "integrator" has the resolved tolerances and the explicit step): the echo alone repeats
+  // the run.
+  const auto given = [](const auto& v) { return v ? json(*v) : json(nullptr); };
   const AbsoluteTolerances& a = c.integrator.atol;
-  for (const auto& [name, v] : {std::pair{"position", a.position},
-                                {"orientation", a.orientation},
-                                {"velocity", a.velocity},
-                                {"angular_velocity", a.angular_velocity}})
-    if (v) atol[name] = *v;
-  integ["atol"] = atol;
-  if (c.integrator.dt) integ["dt"] = *c.integrator.dt;
-  if (c.integrator.max_step) integ["max_step"] = *c.integrator.max_step;
-  if (c.integrator.order) integ["order"] = *c.integrator.order;
+  integ["atol"] = {{"position", given(a.position)},
+                   {"orientation", given(a.orientation)},
+                   {"velocity", given(a.velocity)},
+                   {"angular_velocity", given(a.angular_velocity)}};
+  integ["dt"] = given(c.integrator.dt);
+  integ["max_step"] = given(c.integrator.max_step);
+  integ["order"] = given(c.integrator.order);
   j["integrator"] = integ;
   for (const auto& [name, m] : c.materials) j["materials"][name] = material_json(m);
   j["fibers"] = json::array();
