@@ -9,10 +9,12 @@ set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
-option(FIBERDEM_WERROR "Treat compiler warnings as errors" ON)
+# Off by default so that a newer compiler's new warnings do not break a build; CI sets it ON.
+option(FIBERDEM_WERROR "Treat compiler warnings as errors" OFF)
 option(FIBERDEM_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(FIBERDEM_BUILD_TESTS "Build the unit tests" ON)
 option(FIBERDEM_BUILD_BENCH "Build the benchmarks (Google Benchmark)" ON)
+option(FIBERDEM_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; ASan+UBSan everywhere)" OFF)
 
 add_library(fiberdem_warnings INTERFACE)
 target_compile_options(fiberdem_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
@@ -20,6 +22,15 @@ target_compile_options(fiberdem_warnings INTERFACE -Wall -Wextra -Wpedantic -Wsh
 if(FIBERDEM_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+endif()
+if(FIBERDEM_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "FIBERDEM_FUZZ needs clang: -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  # Coverage for libFuzzer in every library; any UBSan report aborts, as a crash does.
+  add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-fsanitize=fuzzer-no-link,address,undefined>
+                      $<$<COMPILE_LANGUAGE:CXX>:-fno-sanitize-recover=all> -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=all)
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -30,6 +41,10 @@ find_package(tomlplusplus 3.3 REQUIRED)
 find_package(CLI11 2.1 REQUIRED)
 find_package(fmt 9 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
+if(FIBERDEM_FUZZ)  # toml++ header-only, so that its parser is instrumented too (coverage, ASan)
+  set_property(TARGET tomlplusplus::tomlplusplus PROPERTY INTERFACE_COMPILE_OPTIONS
+               -DTOML_HEADER_ONLY=1)
+endif()
 
 # Layering, enforced by the link graph: model <- contact <- integrators <- app.
 add_subdirectory(model)

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <stdexcept>
 #include <system_error>
+#include <unordered_set>
 
 namespace fiberdem {
 namespace {
@@ -38,10 +39,14 @@ bool parse_double(std::string_view s, double& value) {
 }  // namespace
 
 CsvTable CsvTable::read(const std::filesystem::path& file) {
-  CsvTable table;
-  table.file_ = file.string();
   std::ifstream in(file);
-  if (!in) throw std::runtime_error(fmt::format("{}: cannot open CSV file", table.file_));
+  if (!in) throw std::runtime_error(fmt::format("{}: cannot open CSV file", file.string()));
+  return parse(in, file.string());
+}
+
+CsvTable CsvTable::parse(std::istream& in, const std::string& file_name) {
+  CsvTable table;
+  table.file_ = file_name;
 
   std::string line;
   std::size_t line_no = 0;
@@ -52,12 +57,13 @@ CsvTable CsvTable::read(const std::filesystem::path& file) {
     if (text.empty()) continue;
     if (!have_header) {
       if (text.front() == '#') continue;
+      std::unordered_set<std::string_view> seen;  // duplicates in O(n), not O(n^2)
       for (const std::string_view name : split(text)) {
         if (name.empty()) {
           throw std::runtime_error(fmt::format("{}:{}: empty column name in the header (column {})",
                                                table.file_, line_no, table.names_.size() + 1));
         }
-        if (std::find(table.names_.begin(), table.names_.end(), name) != table.names_.end()) {
+        if (!seen.insert(name).second) {
           throw std::runtime_error(
               fmt::format("{}:{}: duplicate column name '{}'", table.file_, line_no, name));
         }

@@ -12,6 +12,7 @@
 
 #include <cstddef>
 #include <filesystem>
+#include <istream>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -24,6 +25,10 @@ class CsvTable {
   /// has no header, has empty or duplicate column names, a row with the wrong number of fields,
   /// or a malformed number.
   static CsvTable read(const std::filesystem::path& file);
+
+  /// The same from a stream (e.g. an in-memory string); file_name stands for the file in messages
+  /// and in file(). Throws std::runtime_error as read() does.
+  static CsvTable parse(std::istream& in, const std::string& file_name);
 
   /// The values of one column, one per data row. Throws std::runtime_error naming the file, the
   /// missing column and the available ones.

@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 #include <toml++/toml.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -12,12 +13,14 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <initializer_list>
 #include <limits>
 #include <map>
 #include <optional>
 #include <sstream>
 #include <string>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -47,10 +50,16 @@ std::size_t edit_distance(std::string_view a, std::string_view b) {
   return d[a.size()][b.size()];
 }
 
+// Words longer than this get no suggestion: the distance costs length x length (a hostile file's
+// 100 kB material name would take gigabytes), and no key is that long.
+constexpr std::size_t kMaxSuggestedLength = 64;
+
 std::optional<std::string> closest(std::string_view word, const std::vector<std::string>& options) {
   std::optional<std::string> best;
+  if (word.size() > kMaxSuggestedLength) return best;
   std::size_t best_distance = std::numeric_limits<std::size_t>::max();
   for (const auto& option : options) {
+    if (option.size() > kMaxSuggestedLength) continue;
     const std::size_t distance = edit_distance(word, option);
     const bool close = distance <= std::max<std::size_t>(2, word.size() / 3) &&
                        distance < std::max(word.size(), option.size());
@@ -418,10 +427,21 @@ std::string material_ref(const TableReader& r, const Materials& materials) {
                                                : suggestion(name, names, "defined materials")));
 }
 
+// Hostile input: limits that no real case comes near, so that a typo or a hostile file gets a
+// clear error instead of an integer overflow, a hang or an allocation the machine cannot make.
+constexpr double kMaxSamples = 1e8;  // output samples per run (the time series is held in memory)
+constexpr double kMaxSteps = 1e12;   // duration / step: time would hardly advance
+
 RunSpec read_run(const TableReader& r) {
   RunSpec run;
   run.duration = r.number("duration", kPositive);
   run.output_interval = r.opt_number("output_interval", kPositive).value_or(run.duration / 100.0);
+  const double samples = run.duration / run.output_interval;
+  if (samples > kMaxSamples)
+    r.fail("output_interval",
+           fmt::format("{:g} s gives {:.3g} output samples over run.duration = {:g} s (at most "
+                       "{:.0e}: the time series is held in memory)",
+                       run.output_interval, samples, run.duration, kMaxSamples));
   run.seed = r.opt_integer("seed", kNonNegative).value_or(run.seed);
   run.gravity = r.opt_vector("gravity").value_or(run.gravity);
   run.global_damping = r.opt_number("global_damping", kNonNegative).value_or(run.global_damping);
@@ -460,7 +480,19 @@ std::vector<std::pair<std::string_view, std::string_view>> method_choices() {
   return choices;
 }
 
-IntegratorSpec read_integrator(const TableReader& r) {
+/// A step (integrator.dt, max_step) must fit in the run and advance its time.
+void check_step(const TableReader& r, std::string_view key, std::optional<double> step,
+                double duration) {
+  if (!step) return;
+  if (*step > duration)
+    r.fail(key, fmt::format("{:g} s is longer than run.duration = {:g} s", *step, duration));
+  if (duration / *step > kMaxSteps)
+    r.fail(key, fmt::format("{:g} s would take {:.3g} steps over run.duration = {:g} s (at most "
+                            "{:.0e}: the run would never finish)",
+                            *step, duration / *step, duration, kMaxSteps));
+}
+
+IntegratorSpec read_integrator(const TableReader& r, double duration) {
   IntegratorSpec in;
   in.method = r.opt_choice<std::string_view>("method", method_choices()).value_or(in.method);
   in.linear_solver =
@@ -473,6 +505,8 @@ IntegratorSpec read_integrator(const TableReader& r) {
   in.max_step = r.opt_number("max_step", kPositive);
   in.order = r.opt_int("order", kOrder);
   in.contact_fraction = r.opt_number("contact_fraction", kFraction).value_or(in.contact_fraction);
+  check_step(r, "dt", in.dt, duration);
+  check_step(r, "max_step", in.max_step, duration);
   return in;
 }
 
@@ -635,20 +669,107 @@ OutputSpec read_output(const TableReader& r) {
   return o;
 }
 
-/// Checks that names within one kind of object are unique.
+/// The reader of element i of the array of tables at key (which the case has).
+TableReader array_element(const TableReader& root, std::string_view key, std::size_t i) {
+  const auto* element = root.find(key)->as_array()->get(i)->as_table();
+  return TableReader(root.context(), *element, root.path(fmt::format("{}.{}", key, i)),
+                     Vocabulary::any());
+}
+
+/// Checks that names within one kind of object are unique (in linear time: a hostile file may
+/// have a hundred thousand planes).
 template <class Spec>
 void check_unique_names(const TableReader& root, std::string_view key,
                         const std::vector<Spec>& specs) {
+  std::unordered_map<std::string_view, std::size_t> first;
   for (std::size_t i = 0; i < specs.size(); ++i) {
-    for (std::size_t j = 0; j < i; ++j) {
-      if (specs[i].name != specs[j].name) continue;
-      const auto* element = root.find(key)->as_array()->get(i)->as_table();
-      const TableReader r(root.context(), *element, root.path(fmt::format("{}.{}", key, i)),
-                          Vocabulary::any());
-      r.fail("name", fmt::format("duplicate name '{}' (also {}.{}.name, line {})", specs[i].name,
-                                 key, j, specs[j].line));
-    }
+    const auto [it, added] = first.emplace(specs[i].name, i);
+    if (added) continue;
+    const std::size_t j = it->second;
+    array_element(root, key, i)
+        .fail("name", fmt::format("duplicate name '{}' (also {}.{}.name, line {})", specs[i].name,
+                                  key, j, specs[j].line));
   }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Memory: a case whose model cannot fit in this machine is refused before anything allocates
+
+/// Bytes that one body (a fiber element with its bond, a sphere, a plate) takes in a run: its
+/// state and forces, the contact model's lists, the integrator's vectors and matrices. Measured
+/// as the peak resident size (/usr/bin/time -v) of `fiberdem run` on two loose beds of
+/// 10-element fibers above a floor, 1e4 and 1e5 elements, 1 thread: the difference over the
+/// difference in bodies. explicit 4.5 kB, imex 10.4 kB, cvode 37.5 kB, ida 32.6 kB, arkode
+/// 38.5 kB (KLU's sparse Jacobian and factors). A dense bed has more contacts per body, so this
+/// is a lower bound: the check refuses only what cannot run.
+double bytes_per_body(std::string_view method) {
+  if (method == "explicit") return 4.5e3;
+  if (method == "imex") return 10.4e3;
+  return 32e3;
+}
+
+double physical_memory_bytes() {
+  const long pages = sysconf(_SC_PHYS_PAGES);
+  const long page_size = sysconf(_SC_PAGE_SIZE);
+  if (pages <= 0 || page_size <= 0) return std::numeric_limits<double>::infinity();
+  return static_cast<double>(pages) * static_cast<double>(page_size);
+}
+
+std::string gib(double bytes) {
+  return fmt::format("{:.3g} GiB", bytes / (1024.0 * 1024.0 * 1024.0));
+}
+
+/// Throws at the key that contributes most when the estimate exceeds physical memory.
+void check_memory(const TableReader& root, const CaseSpec& spec) {
+  struct Part {
+    double bytes = 0.0;
+    std::function<void(const std::string&)> fail;  // throws at the key that causes the part
+  };
+  std::vector<Part> parts;
+  const double per_body = bytes_per_body(spec.integrator.method);
+  double bodies = 0.0;
+  for (std::size_t i = 0; i < spec.fibers.size(); ++i) {
+    const double n = spec.fibers[i].elements;
+    bodies += n;
+    parts.push_back({n * per_body, [&root, i](const std::string& problem) {
+                       array_element(root, "fibers", i).fail("elements", problem);
+                     }});
+  }
+  bodies += static_cast<double>(spec.spheres.size() + spec.planes.size());
+  if (spec.packing) {
+    const PackingSpec& p = *spec.packing;
+    const double n = static_cast<double>(p.count) * p.elements_per_fiber + 2.0;  // plate, ball
+    bodies += n;
+    const std::string key = p.count >= p.elements_per_fiber ? "count" : "elements_per_fiber";
+    parts.push_back({n * per_body, [&root, key](const std::string& problem) {
+                       root.table("packing", Vocabulary::any()).fail(key, problem);
+                     }});
+  }
+  // The time series is held in memory (and copied into the final checkpoint): a vector of
+  // doubles per sample, t, fiber tips, sphere states, plane forces, energies, recorder columns.
+  const double samples = spec.run.duration / spec.run.output_interval + 1.0;
+  const double columns = 1.0 + 3.0 * static_cast<double>(spec.fibers.size()) +
+                         9.0 * static_cast<double>(spec.spheres.size()) +
+                         static_cast<double>(spec.planes.size()) + 7.0 + 4.0;
+  parts.push_back({2.0 * samples * (8.0 * columns + 48.0), [&root](const std::string& problem) {
+                     root.table("run", Vocabulary::any()).fail("output_interval", problem);
+                   }});
+  if (spec.impact) {  // the impact recorder: three values per layer and sample
+    parts.push_back(
+        {samples * 3.0 * (8.0 * spec.impact->layers + 32.0), [&root](const std::string& problem) {
+           root.table("impact", Vocabulary::any()).fail("layers", problem);
+         }});
+  }
+  double total = 50e6;  // the program, its libraries, the case
+  for (const Part& part : parts) total += part.bytes;
+  const double available = physical_memory_bytes();
+  if (total <= available) return;
+  const Part& largest = *std::max_element(
+      parts.begin(), parts.end(), [](const Part& a, const Part& b) { return a.bytes < b.bytes; });
+  largest.fail(fmt::format(
+      "the model would need about {} of memory ({:.3g} bodies at {:.3g} kB each with {}, and "
+      "{:.3g} output samples), more than this machine's {} of physical memory",
+      gib(total), bodies, per_body / 1e3, spec.integrator.method, samples, gib(available)));
 }
 
 CaseSpec read_case(const Context& ctx, const toml::table& document) {
@@ -657,12 +778,13 @@ CaseSpec read_case(const Context& ctx, const toml::table& document) {
                           "cylinders", "loads", "packing", "bed", "impact", "output"});
   CaseSpec spec;
   spec.source = ctx.source();
-  spec.run = read_run(root.table("run", {"duration", "output_interval", "seed", "gravity",
-                                         "global_damping", "energy_tolerance",
-                                         "checkpoint_interval", "max_overlap"}));
-  spec.integrator = read_integrator(
-      root.table("integrator", {"method", "linear_solver", "rtol", "atol", "dt", "safety",
-                                "max_step", "order", "contact_fraction"}));
+  spec.run = read_run(
+      root.table("run", {"duration", "output_interval", "seed", "gravity", "global_damping",
+                         "energy_tolerance", "checkpoint_interval", "max_overlap"}));
+  spec.integrator =
+      read_integrator(root.table("integrator", {"method", "linear_solver", "rtol", "atol", "dt",
+                                                "safety", "max_step", "order", "contact_fraction"}),
+                      spec.run.duration);
   spec.materials = read_materials(root);
   const Materials& m = spec.materials;
   spec.fibers = read_array(root, "fibers",
@@ -681,10 +803,11 @@ CaseSpec read_case(const Context& ctx, const toml::table& document) {
                           [&](const TableReader& r) { return read_load(r, spec.fibers.size()); });
   if (root.find("packing"))
     spec.packing = read_packing(
-        root.table("packing", {"container_radius", "height", "aspect_ratio", "fiber_diameter",
-                               "count", "elements_per_fiber", "material", "wall_material",
-                               "plate_mass", "max_overlap", "settle_damping", "max_time",
-                               "check_interval", "rest_kinetic_fraction", "rest_force_tolerance", "contact_fraction"}),
+        root.table("packing",
+                   {"container_radius", "height", "aspect_ratio", "fiber_diameter", "count",
+                    "elements_per_fiber", "material", "wall_material", "plate_mass", "max_overlap",
+                    "settle_damping", "max_time", "check_interval", "rest_kinetic_fraction",
+                    "rest_force_tolerance", "contact_fraction"}),
         m);
   if (root.find("bed")) spec.bed = read_bed(root.table("bed", {"file"}));
   if (root.find("impact")) {
@@ -702,6 +825,7 @@ CaseSpec read_case(const Context& ctx, const toml::table& document) {
                 "and [impact]; remove [[fibers]], [[planes]], [[cylinders]] and [[spheres]]");
   }
   spec.output = read_output(root.table("output", {"dir", "vtk"}));
+  check_memory(root, spec);
   return spec;
 }
 
@@ -728,13 +852,89 @@ std::optional<std::size_t> as_index(std::string_view segment) {
   return index;
 }
 
+// ---------------------------------------------------------------------------------------------
+// Bytes that toml++ 3.3 must not see
+
+/// Where text has a non-ASCII character that toml++ 3.3.0 (Debian 12) would test for Unicode
+/// whitespace: its is_non_ascii_horizontal_whitespace() reaches __builtin_unreachable for most
+/// code points in U+00A1..U+0499 and near U+3000 and U+FEFF (undefined behaviour; upstream
+/// issues marzer/tomlplusplus#190 and #295). It does so outside strings and comments, and after
+/// a backslash in a multi-line basic string ("""), where such a character is never valid TOML
+/// anyway. Returns the line (from 1) and the problem of the first such character, or nothing.
+std::optional<std::pair<int, std::string_view>> bytes_toml_cannot_take(std::string_view text) {
+  enum class In { value, comment, basic, literal, multi_basic, multi_literal } in = In::value;
+  int line = 1;
+  const auto at = [&](std::size_t i, std::string_view s) { return text.substr(i, s.size()) == s; };
+  const std::size_t start = at(0, "\xEF\xBB\xBF") ? 3 : 0;  // a UTF-8 byte-order mark
+  // A quote opens a string only where a key or a value starts: at the start of a line or after
+  // one of = [ , { . (spaces between). Elsewhere (`-"x"`) toml++ reads it as part of a bare
+  // token, testing every character that follows.
+  const auto token_starts = [&](std::size_t i) {
+    while (i > start && (text[i - 1] == ' ' || text[i - 1] == '\t')) --i;
+    return i == start || std::string_view("\n=[,{.").find(text[i - 1]) != std::string_view::npos;
+  };
+  for (std::size_t i = start; i < text.size(); ++i) {
+    const char c = text[i];
+    if (c == '\n') {
+      ++line;
+      if (in == In::comment || in == In::basic || in == In::literal) in = In::value;
+      continue;
+    }
+    switch (in) {
+      case In::value:
+        if (static_cast<unsigned char>(c) >= 0x80)
+          return std::pair(line, "a non-ASCII character outside a string or comment");
+        if (c == '#') in = In::comment;
+        if (c == '"' && token_starts(i))
+          in = at(i, "\"\"\"") ? (i += 2, In::multi_basic) : In::basic;
+        if (c == '\'' && token_starts(i))
+          in = at(i, "\'\'\'") ? (i += 2, In::multi_literal) : In::literal;
+        break;
+      case In::comment:
+        break;
+      case In::basic:
+        if (c == '\\' && i + 1 < text.size() && text[i + 1] != '\n') ++i;
+        if (c == '"') in = In::value;
+        break;
+      case In::literal:
+        if (c == '\'') in = In::value;
+        break;
+      case In::multi_basic:
+        if (c == '\\') {
+          std::size_t j = i + 1;  // after a line-ending backslash, whitespace is trimmed
+          for (; j < text.size() &&
+                 std::string_view(" \t\r\n").find(text[j]) != std::string_view::npos;
+               ++j)
+            if (text[j] == '\n') ++line;
+          if (j < text.size() && static_cast<unsigned char>(text[j]) >= 0x80)
+            return std::pair(line,
+                             "a non-ASCII character after a backslash in a multi-line string");
+          i = j == i + 1 ? j : j - 1;  // an escape: skip the escaped character
+        } else if (at(i, "\"\"\"")) {
+          while (i + 1 < text.size() && text[i + 1] == '"') ++i;
+          in = In::value;
+        }
+        break;
+      case In::multi_literal:
+        if (at(i, "\'\'\'")) {
+          while (i + 1 < text.size() && text[i + 1] == '\'') ++i;
+          in = In::value;
+        }
+        break;
+    }
+  }
+  return std::nullopt;
+}
+
 /// The override's value as a TOML value ("v" in the returned table), else as a string.
 toml::table override_value(std::string_view key, std::string_view value) {
-  try {
-    toml::table parsed =
-        toml::parse(fmt::format("v = {}", value), fmt::format("{}{}", kSetPrefix, key));
-    if (parsed.size() == 1 && parsed.contains("v")) return parsed;
-  } catch (const toml::parse_error&) {
+  const std::string text = fmt::format("v = {}", value);
+  if (!bytes_toml_cannot_take(text)) {
+    try {
+      toml::table parsed = toml::parse(text, fmt::format("{}{}", kSetPrefix, key));
+      if (parsed.size() == 1 && parsed.contains("v")) return parsed;
+    } catch (const toml::parse_error&) {
+    }
   }
   toml::table as_string;
   as_string.insert("v", std::string(value));
@@ -805,6 +1005,8 @@ CaseSpec parse_case(std::string_view toml_text, const std::string& source_name,
                     const std::vector<std::string>& overrides) {
   Context ctx(source_name);
   toml::table document;
+  if (const auto bad = bytes_toml_cannot_take(toml_text))
+    throw CaseError(fmt::format("{}:{}: syntax error: {}", source_name, bad->first, bad->second));
   try {
     document = toml::parse(toml_text, std::string_view(source_name));
   } catch (const toml::parse_error& e) {

@@ -36,3 +36,6 @@ foreach(part resume ranks impact compare)
                    $<TARGET_FILE:fiberdem> ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/sweep-tests ${part})
   set_tests_properties(sweep_${part} PROPERTIES TIMEOUT 600)
 endforeach()
+
+# Fuzz targets and the replay of their committed corpora (tests/fuzz/CMakeLists.txt).
+add_subdirectory(fuzz)

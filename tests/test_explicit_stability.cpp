@@ -158,7 +158,7 @@ TEST(ExplicitStability, RunCommandRejectsAnUnstableUserStep) {
   const std::filesystem::path path = dir / "case.toml";
   {
     std::ofstream out(path);
-    out << "[run]\nduration = 1e-4\n\n[integrator]\nmethod = \"explicit\"\ndt = 1e-3\n\n"
+    out << "[run]\nduration = 1e-2\n\n[integrator]\nmethod = \"explicit\"\ndt = 1e-3\n\n"
            "[materials.resin]\ndensity = 1000\nyoungs_modulus = 1e9\nbond_damping = 0.3\n\n"
            "[[fibers]]\nmaterial = \"resin\"\nradius = 5e-4\nstart = [0, 0, 0]\n"
            "end = [0.02, 0, 0]\nelements = 20\nclamp = \"start\"\n\n"
