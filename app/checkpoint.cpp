@@ -7,6 +7,7 @@
 
 #include "app/json_files.hpp"
 #include "app/json_reader.hpp"
+#include "app/run_output.hpp"
 #include "app/state_json.hpp"
 
 namespace fiberdem {
@@ -32,25 +33,7 @@ EnergyLedger read_ledger(const JsonReader& r, const json& j, const std::string& 
           r.number(j, "external_work", where)};
 }
 
-/// Every SolverStats field (the checkpoint keeps them all, summary.json a selection).
-json stats_json(const SolverStats& s) {
-  return {{"steps", s.steps},
-          {"failed_steps", s.failed_steps},
-          {"rhs_evaluations", s.rhs_evaluations},
-          {"jacobian_evaluations", s.jacobian_evaluations},
-          {"newton_iterations", s.newton_iterations},
-          {"newton_failures", s.newton_failures},
-          {"linear_setups", s.linear_setups},
-          {"linear_iterations", s.linear_iterations},
-          {"explicit_substeps", s.explicit_substeps},
-          {"stability_limited_steps", s.stability_limited_steps},
-          {"quaternion_renormalisations", s.quaternion_renormalisations},
-          {"last_step", s.last_step},
-          {"min_step", s.min_step},
-          {"max_step", s.max_step},
-          {"current_order", s.current_order}};
-}
-
+/// The counters as solver_statistics_json (summary.json's "solver_statistics") writes them.
 SolverStats read_stats(const JsonReader& r, const json& j) {
   const std::string w = "stats";
   SolverStats s;
@@ -68,7 +51,7 @@ SolverStats read_stats(const JsonReader& r, const json& j) {
   s.last_step = r.number(j, "last_step", w);
   s.min_step = r.number(j, "min_step", w);
   s.max_step = r.number(j, "max_step", w);
-  s.current_order = r.integer(j, "current_order", w);
+  s.current_order = r.integer(j, "last_order", w);
   return s;
 }
 
@@ -102,7 +85,7 @@ void write_checkpoint_file(const std::filesystem::path& file, const RunCheckpoin
     rows.push_back(std::move(r));
   }
   j["rows"] = std::move(rows);
-  j["stats"] = stats_json(c.stats);
+  j["stats"] = solver_statistics_json(c.stats);
   const IntegratorSnapshot& s = c.integrator;
   json forces = json::array();
   for (const Forces& f : s.forces) forces.push_back(forces_json(f));

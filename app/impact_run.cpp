@@ -20,7 +20,6 @@
 #include "app/bed_case.hpp"
 #include "app/case_file.hpp"
 #include "app/impact_recorder.hpp"
-#include "app/interrupt.hpp"
 #include "app/output_directory.hpp"
 #include "app/packing.hpp"
 #include "app/run_output.hpp"
@@ -196,7 +195,6 @@ int impact_run(const CaseSpec& spec, const RunCommandOptions& options,
       if (!saved.is_object() || !saved.contains("impact"))
         throw std::runtime_error(restart->file.string() + ": recorders.impact: missing");
       recorder.restore(saved["impact"], restart->file.string());
-      run.restart = &restart->checkpoint;
       if (vtk) carry_vtk_frames(*restart, *vtk, options.quiet);
     }
   } catch (const std::exception& e) {
@@ -208,12 +206,10 @@ int impact_run(const CaseSpec& spec, const RunCommandOptions& options,
   run.extra_sample = [&](const State& s, double t) { return recorder.sample(s, t); };
   if (vtk)
     run.on_output = [&](const State& s, double t, int frame) { vtk->write_frame(s, t, frame); };
-  run.checkpoint_file = out->staging() / "checkpoint.json";
-  run.checkpoint_interval = spec.run.checkpoint_interval;
+  set_checkpoint_options(run, spec, *out, restart);
   run.checkpoint_base.inputs = case_json(spec);
   run.checkpoint_base.packing = packing_document(*packing);
   run.save_recorders = [&] { return json{{"impact", recorder.save()}}; };
-  run.stop_requested = [] { return InterruptGuard::requested(); };
   if (!options.quiet)
     std::cerr << fmt::format(
         "[fiberdem] {}: impact on a bed of {} fibers (H = {:.4g} m), {} bodies, method {}, "
@@ -222,14 +218,10 @@ int impact_run(const CaseSpec& spec, const RunCommandOptions& options,
         model.integrator.method, spec.run.duration,
         restart ? fmt::format(", from the checkpoint at t = {:.6g} s", restart->checkpoint.time)
                 : std::string());
-  SimulationResult result;
-  try {
-    const InterruptGuard guard;
-    result = simulate(run_case, model, run);
-  } catch (const std::exception& e) {
-    std::cerr << "fiberdem: error: " << e.what() << '\n';
-    return restart ? 1 : 2;
-  }
+  const std::optional<SimulationResult> simulated =
+      simulate_guarded(run_case, model, run, restart != nullptr, code);
+  if (!simulated) return code;
+  const SimulationResult& result = *simulated;
   // Analysis.
   json extra;
   const double pi = std::numbers::pi;

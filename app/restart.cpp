@@ -4,6 +4,7 @@
 #include <iostream>
 #include <system_error>
 
+#include "app/interrupt.hpp"
 #include "app/spec_json.hpp"
 
 namespace fiberdem {
@@ -56,6 +57,26 @@ void carry_vtk_frames(const RestartSource& from, VtkWriter& vtk, bool quiet) {
         "fiberdem: warning: {} of the {} VTK frames before the checkpoint are not in {}/vtk/; "
         "the series starts without them\n",
         missing, times.size(), from.folder.string());
+}
+
+void set_checkpoint_options(RunOptions& run, const CaseSpec& spec, const OutputDirectory& out,
+                            const RestartSource* restart) {
+  run.checkpoint_file = out.staging() / "checkpoint.json";
+  run.checkpoint_interval = spec.run.checkpoint_interval;
+  run.stop_requested = [] { return InterruptGuard::requested(); };
+  if (restart) run.restart = &restart->checkpoint;
+}
+
+std::optional<SimulationResult> simulate_guarded(const CaseSpec& spec, BuiltModel& model,
+                                                 const RunOptions& run, bool restart, int& code) {
+  try {
+    const InterruptGuard guard;
+    return simulate(spec, model, run);
+  } catch (const std::exception& e) {
+    std::cerr << "fiberdem: error: " << e.what() << '\n';
+    code = restart ? 1 : 2;
+    return std::nullopt;
+  }
 }
 
 int finish_run(OutputDirectory& out, const SimulationResult& result,

@@ -32,6 +32,18 @@ RestartSource load_restart(const std::string& file, const CaseSpec& spec);
 /// Copies the restarted run's earlier VTK frames into `vtk`; warns when some are missing.
 void carry_vtk_frames(const RestartSource& from, VtkWriter& vtk, bool quiet);
 
+/// The options every run command sets: periodic checkpoints into out's staging folder every
+/// spec.run.checkpoint_interval, a stop at the next sample on SIGINT or SIGTERM, and the
+/// restart's checkpoint, if any.
+void set_checkpoint_options(RunOptions& run, const CaseSpec& spec, const OutputDirectory& out,
+                            const RestartSource* restart);
+
+/// simulate() with the signal handlers installed (InterruptGuard). An exception (a checkpoint
+/// that does not fit, one that cannot be written) is reported on stderr; then `code` is 1 for a
+/// restart (bad input) or 2, and the result is empty.
+std::optional<SimulationResult> simulate_guarded(const CaseSpec& spec, BuiltModel& model,
+                                                 const RunOptions& run, bool restart, int& code);
+
 /// Leaves a run whose result files `write_results` writes into out.staging(): with the
 /// checkpoint, and then
 /// - completed: commits them (`<dir>/`), returns 0;

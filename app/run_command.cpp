@@ -7,7 +7,6 @@
 #include "app/case_file.hpp"
 #include "app/dry_run.hpp"
 #include "app/impact_run.hpp"
-#include "app/interrupt.hpp"
 #include "app/model_builder.hpp"
 #include "app/output_directory.hpp"
 #include "app/restart.hpp"
@@ -53,13 +52,8 @@ int run_command(const RunCommandOptions& options) {
   run.progress = options.quiet ? nullptr : &std::cerr;
   if (vtk)
     run.on_output = [&](const State& s, double t, int frame) { vtk->write_frame(s, t, frame); };
-  run.checkpoint_file = out->staging() / "checkpoint.json";
-  run.checkpoint_interval = spec.run.checkpoint_interval;
-  run.stop_requested = [] { return InterruptGuard::requested(); };
-  if (restart) {
-    run.restart = &restart->checkpoint;
-    if (vtk) carry_vtk_frames(*restart, *vtk, options.quiet);
-  }
+  set_checkpoint_options(run, spec, *out, restart ? &*restart : nullptr);
+  if (restart && vtk) carry_vtk_frames(*restart, *vtk, options.quiet);
 
   if (!options.quiet)
     std::cerr << fmt::format(
@@ -68,15 +62,12 @@ int run_command(const RunCommandOptions& options) {
         spec.run.duration,
         restart ? fmt::format(", from the checkpoint at t = {:.6g} s", restart->checkpoint.time)
                 : std::string());
-  SimulationResult result;
-  try {
-    const InterruptGuard guard;
-    result = simulate(spec, model, run);
-  } catch (const std::exception& e) {
-    std::cerr << "fiberdem: error: " << e.what() << '\n';
-    return restart ? 1 : 2;
-  }
-  const int code = finish_run(*out, result, options, [&](const auto& staging) {
+  int code = 0;
+  const std::optional<SimulationResult> simulated =
+      simulate_guarded(spec, model, run, restart.has_value(), code);
+  if (!simulated) return code;
+  const SimulationResult& result = *simulated;
+  code = finish_run(*out, result, options, [&](const auto& staging) {
     write_timeseries_csv(staging / "timeseries.csv", result);
     write_summary_json(staging / "summary.json", spec, *model.system, result);
     if (vtk) vtk->finish();

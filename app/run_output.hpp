@@ -15,7 +15,7 @@
 
 namespace fiberdem {
 
-/// Every SolverStats counter, as summary.json's "solver_statistics" object.
+/// Every SolverStats field, as summary.json's "solver_statistics" object (checkpoints too).
 nlohmann::json solver_statistics_json(const SolverStats& s);
 
 void write_timeseries_csv(const std::filesystem::path& file, const SimulationResult& r);
