@@ -5,11 +5,13 @@
 #include <fmt/format.h>
 #include <toml++/toml.h>
 #include <unistd.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cerrno>
 #include <climits>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -131,6 +133,14 @@ class Context {
   const std::string& source() const { return source_; }
   void add_override_key(std::string key) { override_keys_.push_back(std::move(key)); }
 
+  /// Every dotted key the readers looked up, present or not, in the order first looked up:
+  /// the vocabulary of this case (parse_case's keys_read).
+  void note_key_read(std::string path) const {
+    if (std::find(keys_read_.begin(), keys_read_.end(), path) == keys_read_.end())
+      keys_read_.push_back(std::move(path));
+  }
+  const std::vector<std::string>& keys_read() const { return keys_read_; }
+
   /// Throws `<file>:<line>: <key>: <problem>` with the line of `at`, whose dotted path is at_path
   /// (the key's own node, or the enclosing table when the key is missing).
   [[noreturn]] void fail(const toml::node& at, std::string_view at_path, std::string_view key,
@@ -166,6 +176,7 @@ class Context {
 
   std::string source_;
   std::vector<std::string> override_keys_;
+  mutable std::vector<std::string> keys_read_;
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -183,42 +194,56 @@ constexpr Constraint kFraction{[](double v) { return v > 0.0 && v <= 1.0; }, "mu
 constexpr Constraint kPoisson{[](double v) { return v > -1.0 && v < 0.5; }, "must be in (-1, 0.5)"};
 constexpr Constraint kOrder{[](double v) { return v >= 1.0 && v <= 5.0; }, "must be in 1..5"};
 
-/// Keys a table accepts.
-struct Vocabulary {
-  Vocabulary(std::initializer_list<std::string> known) : keys(known) {}
-  /// Any key (e.g. the material names in [materials]).
-  static Vocabulary any() {
-    Vocabulary v{};
-    v.open = true;
-    return v;
-  }
-  std::vector<std::string> keys;
-  bool open = false;
-};
-
+/// Reads one table. The keys a table accepts are the keys its reader looks up: the reader
+/// records every key it asks for (present or not), and finish() rejects the others, so each key
+/// is declared once, where it is read.
 class TableReader {
  public:
-  /// Rejects keys outside vocabulary (with a suggestion) straight away.
-  TableReader(const Context& ctx, const toml::table& table, std::string path, Vocabulary vocabulary)
-      : TableReader(ctx, table, table, path, path, std::move(vocabulary)) {
-    reject_unknown_keys();
-  }
+  TableReader(const Context& ctx, const toml::table& table, std::string path)
+      : TableReader(ctx, table, table, path, path) {}
 
   /// The sub-table at key (which must be a table if present); when absent, an empty one whose
   /// messages point at this table.
-  TableReader table(std::string_view key, Vocabulary vocabulary) const {
+  TableReader table(std::string_view key) const {
     const toml::node* node = find(key);
-    if (!node)
-      return TableReader(ctx_, empty_table(), anchor_, anchor_path_, path(key),
-                         std::move(vocabulary));
+    if (!node) return TableReader(ctx_, empty_table(), anchor_, anchor_path_, path(key));
     if (!node->is_table()) fail(key, fmt::format("expected a table, got {}", type_name(*node)));
-    return TableReader(ctx_, *node->as_table(), path(key), std::move(vocabulary));
+    return TableReader(ctx_, *node->as_table(), path(key));
+  }
+
+  /// Rejects the first key (in file order) that the reader never asked for, suggesting the
+  /// closest one it did. Call once the table is read; a table whose keys are names (materials)
+  /// is never finished.
+  void finish() const {
+    // Override-made nodes (line 1 of their own parse) after the file's.
+    const toml::node* first = nullptr;
+    std::string first_key;
+    auto order = [](const toml::node& n) {
+      return std::pair(from_override(n), n.source().begin.line);
+    };
+    for (const auto& [key, node] : table_) {
+      if (was_asked(key.str())) continue;
+      if (!first || order(node) < order(*first)) {
+        first = &node;
+        first_key = key.str();
+      }
+    }
+    if (first)
+      ctx_.fail(*first, path(first_key), path(first_key),
+                "unknown key" + suggestion(first_key, asked_, "valid keys are"));
   }
 
   const Context& context() const { return ctx_; }
   std::string path(std::string_view key) const { return join_key(path_, key); }
   int line() const { return static_cast<int>(anchor_.source().begin.line); }
-  const toml::node* find(std::string_view key) const { return table_.get(key); }
+  /// The key's node, or null; records that the key belongs to this table's vocabulary.
+  const toml::node* find(std::string_view key) const {
+    if (!was_asked(key)) {
+      asked_.emplace_back(key);
+      ctx_.note_key_read(path(key));
+    }
+    return table_.get(key);
+  }
 
   /// Error at key's node, or at this table when the key is absent.
   [[noreturn]] void fail(std::string_view key, std::string_view problem) const {
@@ -315,40 +340,20 @@ class TableReader {
 
  private:
   TableReader(const Context& ctx, const toml::table& table, const toml::node& anchor,
-              std::string anchor_path, std::string path, Vocabulary vocabulary)
+              std::string anchor_path, std::string path)
       : ctx_(ctx),
         table_(table),
         anchor_(anchor),
         anchor_path_(std::move(anchor_path)),
-        path_(std::move(path)),
-        vocabulary_(std::move(vocabulary)) {}
+        path_(std::move(path)) {}
+
+  bool was_asked(std::string_view key) const {
+    return std::find(asked_.begin(), asked_.end(), key) != asked_.end();
+  }
 
   static const toml::table& empty_table() {
     static const toml::table empty;
     return empty;
-  }
-
-  void reject_unknown_keys() const {
-    if (vocabulary_.open) return;
-    // Report the first unknown key in file order; override-made nodes (line 1 of their own
-    // parse) after the file's.
-    const toml::node* first = nullptr;
-    std::string first_key;
-    auto order = [](const toml::node& n) {
-      return std::pair(from_override(n), n.source().begin.line);
-    };
-    for (const auto& [key, node] : table_) {
-      if (std::find(vocabulary_.keys.begin(), vocabulary_.keys.end(), key.str()) !=
-          vocabulary_.keys.end())
-        continue;
-      if (!first || order(node) < order(*first)) {
-        first = &node;
-        first_key = key.str();
-      }
-    }
-    if (first)
-      ctx_.fail(*first, path(first_key), path(first_key),
-                "unknown key" + suggestion(first_key, vocabulary_.keys, "valid keys are"));
   }
 
   double number_value(const toml::node& node, std::string_view key,
@@ -371,10 +376,17 @@ class TableReader {
     if (!c.ok(v)) fail(key, fmt::format("{} (got {})", c.requirement, v));
   }
 
+  /// A missing required key is most often a misspelt one: then the error points at the key
+  /// as written, as finish() would.
   template <class T>
   T required(std::optional<T> value, std::string_view key) const {
-    if (!value) fail(key, "missing required key");
-    return *std::move(value);
+    if (value) return *std::move(value);
+    const std::vector<std::string> wanted{std::string(key)};
+    for (const auto& [written, node] : table_)
+      if (!was_asked(written.str()) && closest(written.str(), wanted))
+        ctx_.fail(node, path(written.str()), path(written.str()),
+                  fmt::format("unknown key; did you mean '{}'?", key));
+    fail(key, "missing required key");
   }
 
   const Context& ctx_;
@@ -382,13 +394,22 @@ class TableReader {
   const toml::node& anchor_;  // where messages about this table point (a parent if it is absent)
   std::string anchor_path_;
   std::string path_;
-  Vocabulary vocabulary_;
+  mutable std::vector<std::string> asked_;  // in the order first asked (for suggestions)
 };
 
-/// read(element) for each table of the array of tables at key (none when it is absent).
+/// read(r) on the sub-table at key (empty when absent), then its unknown keys rejected.
 template <class Read>
-auto read_array(const TableReader& parent, std::string_view key, const Vocabulary& vocabulary,
-                Read read) {
+auto read_table(const TableReader& parent, std::string_view key, Read read) {
+  const TableReader r = parent.table(key);
+  auto spec = read(r);
+  r.finish();
+  return spec;
+}
+
+/// read(element) for each table of the array of tables at key (none when it is absent), each
+/// element's unknown keys rejected.
+template <class Read>
+auto read_array(const TableReader& parent, std::string_view key, Read read) {
   std::vector<decltype(read(parent))> specs;
   const toml::node* node = parent.find(key);
   if (!node) return specs;
@@ -402,8 +423,9 @@ auto read_array(const TableReader& parent, std::string_view key, const Vocabular
     if (!element.is_table())
       parent.context().fail(element, element_path, element_path,
                             fmt::format("expected a table, got {}", type_name(element)));
-    specs.push_back(
-        read(TableReader(parent.context(), *element.as_table(), element_path, vocabulary)));
+    const TableReader r(parent.context(), *element.as_table(), element_path);
+    specs.push_back(read(r));
+    r.finish();
   }
   return specs;
 }
@@ -464,13 +486,13 @@ AbsoluteTolerances read_atol(const TableReader& r) {
     r.fail("atol", fmt::format("expected a number or a table {{position, orientation, velocity, "
                                "angular_velocity}}, got {}",
                                type_name(*node)));
-  const TableReader t =
-      r.table("atol", {"position", "orientation", "velocity", "angular_velocity"});
-  atol.position = t.opt_number("position", kPositive);
-  atol.orientation = t.opt_number("orientation", kPositive);
-  atol.velocity = t.opt_number("velocity", kPositive);
-  atol.angular_velocity = t.opt_number("angular_velocity", kPositive);
-  return atol;
+  return read_table(r, "atol", [&](const TableReader& t) {
+    atol.position = t.opt_number("position", kPositive);
+    atol.orientation = t.opt_number("orientation", kPositive);
+    atol.velocity = t.opt_number("velocity", kPositive);
+    atol.angular_velocity = t.opt_number("angular_velocity", kPositive);
+    return atol;
+  });
 }
 
 /// integrator.method: the registry's names (integrators/integrator_registry.hpp).
@@ -517,13 +539,12 @@ Materials read_materials(const TableReader& root) {
   if (!node->is_table())
     root.fail("materials", fmt::format("expected a table of materials ([materials.NAME]), got {}",
                                        type_name(*node)));
-  const TableReader all(root.context(), *node->as_table(), "materials", Vocabulary::any());
+  // Its keys are names, so this table is never finished.
+  const TableReader all(root.context(), *node->as_table(), "materials");
   for (const auto& [key, value] : *node->as_table()) {
     const std::string name(key.str());
     if (name.empty()) all.fail(name, "material name must not be empty");
-    const TableReader r =
-        all.table(name, {"density", "youngs_modulus", "poisson_ratio", "restitution", "friction",
-                         "bond_modulus", "bond_damping"});
+    const TableReader r = all.table(name);
     MaterialSpec m;
     m.name = name;
     m.density = r.number("density", kPositive);
@@ -533,6 +554,7 @@ Materials read_materials(const TableReader& root) {
     m.friction = r.opt_number("friction", kNonNegative).value_or(m.friction);
     m.bond_modulus = r.opt_number("bond_modulus", kPositive);
     m.bond_damping = r.opt_number("bond_damping", kNonNegative).value_or(m.bond_damping);
+    r.finish();
     materials.emplace(name, std::move(m));
   }
   return materials;
@@ -672,8 +694,7 @@ OutputSpec read_output(const TableReader& r) {
 /// The reader of element i of the array of tables at key (which the case has).
 TableReader array_element(const TableReader& root, std::string_view key, std::size_t i) {
   const auto* element = root.find(key)->as_array()->get(i)->as_table();
-  return TableReader(root.context(), *element, root.path(fmt::format("{}.{}", key, i)),
-                     Vocabulary::any());
+  return TableReader(root.context(), *element, root.path(fmt::format("{}.{}", key, i)));
 }
 
 /// Checks that names within one kind of object are unique (in linear time: a hostile file may
@@ -699,13 +720,15 @@ void check_unique_names(const TableReader& root, std::string_view key,
 /// state and forces, the contact model's lists, the integrator's vectors and matrices. Measured
 /// as the peak resident size (/usr/bin/time -v) of `fiberdem run` on two loose beds of
 /// 10-element fibers above a floor, 1e4 and 1e5 elements, 1 thread: the difference over the
-/// difference in bodies. explicit 4.5 kB, imex 10.4 kB, cvode 37.5 kB, ida 32.6 kB, arkode
-/// 38.5 kB (KLU's sparse Jacobian and factors). A dense bed has more contacts per body, so this
-/// is a lower bound: the check refuses only what cannot run.
+/// difference in bodies (the SUNDIALS methods hold KLU's sparse Jacobian and factors). A dense
+/// bed has more contacts per body, so this is a lower bound: the check refuses only what cannot
+/// run.
 double bytes_per_body(std::string_view method) {
   if (method == "explicit") return 4.5e3;
   if (method == "imex") return 10.4e3;
-  return 32e3;
+  if (method == "cvode") return 37.5e3;
+  if (method == "ida") return 30.9e3;
+  return 38.5e3;  // arkode
 }
 
 double physical_memory_bytes() {
@@ -742,7 +765,7 @@ void check_memory(const TableReader& root, const CaseSpec& spec) {
     bodies += n;
     const std::string key = p.count >= p.elements_per_fiber ? "count" : "elements_per_fiber";
     parts.push_back({n * per_body, [&root, key](const std::string& problem) {
-                       root.table("packing", Vocabulary::any()).fail(key, problem);
+                       root.table("packing").fail(key, problem);
                      }});
   }
   // The time series is held in memory (and copied into the final checkpoint): a vector of
@@ -752,13 +775,12 @@ void check_memory(const TableReader& root, const CaseSpec& spec) {
                          9.0 * static_cast<double>(spec.spheres.size()) +
                          static_cast<double>(spec.planes.size()) + 7.0 + 4.0;
   parts.push_back({2.0 * samples * (8.0 * columns + 48.0), [&root](const std::string& problem) {
-                     root.table("run", Vocabulary::any()).fail("output_interval", problem);
+                     root.table("run").fail("output_interval", problem);
                    }});
   if (spec.impact) {  // the impact recorder: three values per layer and sample
     parts.push_back(
-        {samples * 3.0 * (8.0 * spec.impact->layers + 32.0), [&root](const std::string& problem) {
-           root.table("impact", Vocabulary::any()).fail("layers", problem);
-         }});
+        {samples * 3.0 * (8.0 * spec.impact->layers + 32.0),
+         [&root](const std::string& problem) { root.table("impact").fail("layers", problem); }});
   }
   double total = 50e6;  // the program, its libraries, the case
   for (const Part& part : parts) total += part.bytes;
@@ -773,47 +795,34 @@ void check_memory(const TableReader& root, const CaseSpec& spec) {
 }
 
 CaseSpec read_case(const Context& ctx, const toml::table& document) {
-  const TableReader root(ctx, document, "",
-                         {"run", "integrator", "materials", "fibers", "spheres", "planes",
-                          "cylinders", "loads", "packing", "bed", "impact", "output"});
+  const TableReader root(ctx, document, "");
   CaseSpec spec;
   spec.source = ctx.source();
-  spec.run = read_run(
-      root.table("run", {"duration", "output_interval", "seed", "gravity", "global_damping",
-                         "energy_tolerance", "checkpoint_interval", "max_overlap"}));
-  spec.integrator =
-      read_integrator(root.table("integrator", {"method", "linear_solver", "rtol", "atol", "dt",
-                                                "safety", "max_step", "order", "contact_fraction"}),
-                      spec.run.duration);
+  spec.run = read_table(root, "run", read_run);
+  spec.integrator = read_table(root, "integrator", [&](const TableReader& r) {
+    return read_integrator(r, spec.run.duration);
+  });
   spec.materials = read_materials(root);
   const Materials& m = spec.materials;
-  spec.fibers = read_array(root, "fibers",
-                           {"material", "radius", "start", "end", "elements", "clamp", "velocity"},
-                           [&](const TableReader& r) { return read_fiber(r, m); });
-  spec.spheres = read_array(
-      root, "spheres", {"material", "radius", "position", "velocity", "angular_velocity", "fixed"},
-      [&](const TableReader& r) { return read_sphere(r, m); });
-  spec.planes = read_array(root, "planes", {"name", "point", "normal", "material", "mass"},
-                           [&](const TableReader& r) { return read_plane(r, m); });
-  check_unique_names(root, "planes", spec.planes);
-  spec.cylinders = read_array(root, "cylinders", {"name", "point", "axis", "radius", "material"},
-                              [&](const TableReader& r) { return read_cylinder(r, m); });
-  check_unique_names(root, "cylinders", spec.cylinders);
-  spec.loads = read_array(root, "loads", {"fiber", "at", "force", "moment", "ramp"},
+  const auto with_materials = [&m](auto read) {
+    return [&m, read](const TableReader& r) { return read(r, m); };
+  };
+  spec.fibers = read_array(root, "fibers", with_materials(read_fiber));
+  spec.spheres = read_array(root, "spheres", with_materials(read_sphere));
+  spec.planes = read_array(root, "planes", with_materials(read_plane));
+  spec.cylinders = read_array(root, "cylinders", with_materials(read_cylinder));
+  spec.loads = read_array(root, "loads",
                           [&](const TableReader& r) { return read_load(r, spec.fibers.size()); });
   if (root.find("packing"))
-    spec.packing = read_packing(
-        root.table("packing",
-                   {"container_radius", "height", "aspect_ratio", "fiber_diameter", "count",
-                    "elements_per_fiber", "material", "wall_material", "plate_mass", "max_overlap",
-                    "settle_damping", "max_time", "check_interval", "rest_kinetic_fraction",
-                    "rest_force_tolerance", "contact_fraction"}),
-        m);
-  if (root.find("bed")) spec.bed = read_bed(root.table("bed", {"file"}));
-  if (root.find("impact")) {
-    spec.impact = read_impact(root.table("impact", {"ball_diameter", "ball_speed", "ball_gap",
-                                                    "ball_material", "layers"}),
-                              m);
+    spec.packing = read_table(root, "packing", with_materials(read_packing));
+  if (root.find("bed")) spec.bed = read_table(root, "bed", read_bed);
+  if (root.find("impact")) spec.impact = read_table(root, "impact", with_materials(read_impact));
+  spec.output = read_table(root, "output", read_output);
+  root.finish();
+
+  check_unique_names(root, "planes", spec.planes);
+  check_unique_names(root, "cylinders", spec.cylinders);
+  if (spec.impact) {
     if (!spec.packing && !spec.bed)
       root.fail("impact", "needs a bed: a [packing] section (packed first) or [bed] file");
     if (spec.packing && spec.packing->plate_mass <= 0.0)
@@ -824,7 +833,6 @@ CaseSpec read_case(const Context& ctx, const toml::table& document) {
                 "an [impact] case takes its fibers, plates, container and ball from the packing "
                 "and [impact]; remove [[fibers]], [[planes]], [[cylinders]] and [[spheres]]");
   }
-  spec.output = read_output(root.table("output", {"dir", "vtk"}));
   check_memory(root, spec);
   return spec;
 }
@@ -999,11 +1007,92 @@ void apply_override(Context& ctx, toml::table& document, std::string_view text) 
   }
 }
 
+/// Applies the overrides to the document and reads it.
+CaseSpec read_document(const std::string& source_name, toml::table& document,
+                       const std::vector<std::string>& overrides,
+                       std::vector<std::string>* keys_read) {
+  Context ctx(source_name);
+  for (const auto& text : overrides) apply_override(ctx, document, text);
+  CaseSpec spec = read_case(ctx, document);
+  if (keys_read) *keys_read = ctx.keys_read();
+  return spec;
+}
+
+/// A JSON value as a TOML node: objects as tables, nulls left out (a value derived at run time).
+std::optional<toml::table> toml_table_of(const nlohmann::json& object);
+
+std::optional<toml::array> toml_array_of(const nlohmann::json& array) {
+  toml::array out;
+  for (const auto& v : array) {
+    if (v.is_object()) {
+      out.push_back(*toml_table_of(v));
+    } else if (v.is_array()) {
+      out.push_back(*toml_array_of(v));
+    } else if (v.is_boolean()) {
+      out.push_back(v.get<bool>());
+    } else if (v.is_number_integer()) {
+      out.push_back(v.get<std::int64_t>());
+    } else if (v.is_number()) {
+      out.push_back(v.get<double>());
+    } else if (v.is_string()) {
+      out.push_back(v.get<std::string>());
+    } else {
+      return std::nullopt;  // null inside an array: not a case value
+    }
+  }
+  return out;
+}
+
+std::optional<toml::table> toml_table_of(const nlohmann::json& object) {
+  toml::table out;
+  for (const auto& [key, v] : object.items()) {
+    if (v.is_null()) continue;
+    if (v.is_object()) {
+      out.insert(key, *toml_table_of(v));
+    } else if (v.is_array()) {
+      auto array = toml_array_of(v);
+      if (!array) return std::nullopt;
+      out.insert(key, *std::move(array));
+    } else if (v.is_boolean()) {
+      out.insert(key, v.get<bool>());
+    } else if (v.is_number_unsigned() && v.get<std::uint64_t>() > INT64_MAX) {
+      out.insert(key, v.get<double>());  // the reader will say that it is out of range
+    } else if (v.is_number_integer()) {
+      out.insert(key, v.get<std::int64_t>());
+    } else if (v.is_number()) {
+      out.insert(key, v.get<double>());
+    } else {
+      out.insert(key, v.get<std::string>());
+    }
+  }
+  return out;
+}
+
+/// The case echoed in a summary.json or checkpoint ("inputs"), as a TOML document.
+toml::table json_case_document(const std::string& text, const std::string& path) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw CaseError(fmt::format("{}: not valid JSON: {}", path, e.what()));
+  }
+  if (!j.is_object() || !j.contains("inputs") || !j["inputs"].is_object())
+    throw CaseError(fmt::format(
+        "{}: inputs: missing; a JSON case is the summary.json or checkpoint.json of a run, whose "
+        "\"inputs\" object is the resolved case",
+        path));
+  nlohmann::json inputs = j["inputs"];
+  inputs.erase("source");
+  auto document = toml_table_of(inputs);
+  if (!document) throw CaseError(fmt::format("{}: inputs: an array holds a null", path));
+  return *std::move(document);
+}
+
 }  // namespace
 
 CaseSpec parse_case(std::string_view toml_text, const std::string& source_name,
-                    const std::vector<std::string>& overrides) {
-  Context ctx(source_name);
+                    const std::vector<std::string>& overrides,
+                    std::vector<std::string>* keys_read) {
   toml::table document;
   if (const auto bad = bytes_toml_cannot_take(toml_text))
     throw CaseError(fmt::format("{}:{}: syntax error: {}", source_name, bad->first, bad->second));
@@ -1013,8 +1102,7 @@ CaseSpec parse_case(std::string_view toml_text, const std::string& source_name,
     throw CaseError(fmt::format("{}:{}: syntax error: {}", source_name, e.source().begin.line,
                                 e.description()));
   }
-  for (const auto& text : overrides) apply_override(ctx, document, text);
-  return read_case(ctx, document);
+  return read_document(source_name, document, overrides, keys_read);
 }
 
 CaseSpec read_case_file(const std::string& path, const std::vector<std::string>& overrides) {
@@ -1027,6 +1115,10 @@ CaseSpec read_case_file(const std::string& path, const std::vector<std::string>&
   std::ostringstream text;
   text << in.rdbuf();
   if (in.bad()) throw CaseError(fmt::format("{}: cannot read case file", path));
+  if (std::filesystem::path(path).extension() == ".json") {
+    toml::table document = json_case_document(text.str(), path);
+    return read_document(path, document, overrides, nullptr);
+  }
   return parse_case(text.str(), path, overrides);
 }
 

@@ -19,15 +19,20 @@ struct CaseError : std::runtime_error {
 };
 
 /// Reads and validates a case. overrides are "key=value" strings from
-/// `fiberdem run CASE --set key=value`; see parse_case.
+/// `fiberdem run CASE --set key=value`; see parse_case. A path ending in .json is a run's
+/// summary.json or checkpoint.json: its "inputs", the resolved case, are read as the case (null
+/// values, derived at run time, as absent), so that a run can be repeated from its summary.
 CaseSpec read_case_file(const std::string& path, const std::vector<std::string>& overrides = {});
 
 /// Same, from TOML text; source_name stands for the file in messages and in CaseSpec::source.
 /// An override's key is a dotted path (array elements by index from 0, e.g. `fibers.0.elements`);
 /// its value is read as a TOML value, or taken as a string when it is not one. Overrides are
 /// applied in order to the parsed document before validation; missing intermediate tables are
-/// created, but an array index must name an existing element.
+/// created, but an array index must name an existing element. keys_read, when given, receives
+/// every dotted key the reader looked up (present or not): the case's vocabulary, which the
+/// tests hold the summary echo and the README to.
 CaseSpec parse_case(std::string_view toml_text, const std::string& source_name,
-                    const std::vector<std::string>& overrides = {});
+                    const std::vector<std::string>& overrides = {},
+                    std::vector<std::string>* keys_read = nullptr);
 
 }  // namespace fiberdem

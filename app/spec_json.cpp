@@ -1,5 +1,7 @@
 #include "app/spec_json.hpp"
 
+#include <filesystem>
+
 namespace fiberdem {
 
 using nlohmann::json;
@@ -114,7 +116,9 @@ json case_json(const CaseSpec& c) {
                           {"moment", vec3(l.moment)},
                           {"ramp", l.ramp}});
   if (c.packing) j["packing"] = packing_json(*c.packing, c.integrator.contact_fraction);
-  if (c.bed) j["bed"] = {{"file", c.bed->file}};
+  // Absolute, so that the echo read back as a case (from another folder) finds the same file.
+  if (c.bed)
+    j["bed"] = {{"file", std::filesystem::absolute(c.bed->file).lexically_normal().string()}};
   if (c.impact)
     j["impact"] = {{"ball_diameter", c.impact->ball_diameter},
                    {"ball_speed", c.impact->ball_speed},

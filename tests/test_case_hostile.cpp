@@ -8,7 +8,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -156,25 +155,25 @@ struct NumericLine {
 
 /// The numeric `key = value` lines of text, with their dotted keys ([[x]] tables are element 0:
 /// the bases have one of each).
+// (No <regex>: GCC 12 warns in it under ASan, and the sanitizer build treats warnings as errors.)
 std::vector<NumericLine> numeric_lines(const std::string& text) {
-  const std::regex table(R"(^\[\[?([\w.]+)\]\]?$)");
-  const std::regex array_table(R"(^\[\[.*\]\]$)");
-  const std::regex scalar(R"(^(\w+) = (-?[0-9.e+-]+)$)");
-  const std::regex vector(R"(^(\w+) = \[.*\]$)");
   std::vector<NumericLine> out;
   std::string prefix;
   std::istringstream in(text);
   int n = 0;
   for (std::string l; std::getline(in, l);) {
     ++n;
-    std::smatch m;
-    if (std::regex_match(l, m, table)) {
-      prefix = m[1].str() + (std::regex_match(l, array_table) ? ".0" : "");
-    } else if (std::regex_match(l, m, scalar)) {
-      out.push_back({n, prefix + "." + m[1].str(), false,
-                     m[2].str().find_first_of(".e") == std::string::npos});
-    } else if (std::regex_match(l, m, vector)) {
-      out.push_back({n, prefix + "." + m[1].str(), true, false});
+    if (l.starts_with("[[")) {
+      prefix = l.substr(2, l.find("]]") - 2) + ".0";
+    } else if (l.starts_with("[")) {
+      prefix = l.substr(1, l.find(']') - 1);
+    } else if (const std::size_t eq = l.find(" = "); eq != std::string::npos) {
+      const std::string key = l.substr(0, eq), value = l.substr(eq + 3);
+      const bool vector = value.starts_with("[");
+      const bool number = value.find_first_not_of("0123456789.e+-") == std::string::npos;
+      if (vector || number)
+        out.push_back({n, prefix + "." + key, vector,
+                       number && value.find_first_of(".e") == std::string::npos});
     }
   }
   return out;
@@ -345,8 +344,8 @@ TEST(CaseHostile, HugePackingCountIsRefusedWithTheMemoryEstimate) {
   EXPECT_TRUE(contains(
       message, kFile + ":" + std::to_string(line_of(kBed, "packing.count")) + ": packing.count: "))
       << message;
-  EXPECT_TRUE(std::regex_search(message, std::regex(R"(need about [0-9.e+]+ GiB of memory)")))
-      << message;
+  EXPECT_TRUE(contains(message, "the model would need about ")) << message;
+  EXPECT_TRUE(contains(message, " GiB of memory (")) << message;
   EXPECT_TRUE(contains(message, "2e+12 bodies")) << message;
   EXPECT_TRUE(contains(message, "physical memory")) << message;
 }
@@ -444,11 +443,9 @@ TEST(CaseHostile, TooManyOutputSamplesAreRefused) {
 TEST(CaseHostile, UnknownKeyNamesFileLineAndKey) {
   std::string text = kScene;
   text.replace(text.find("friction = 0.3"), 14, "fricton = 0.3");
-  const std::string message = error_of(text);
-  EXPECT_TRUE(std::regex_search(
-      message, std::regex("^hostile/case\\.toml:[0-9]+: materials\\.resin\\.fricton: unknown key; "
-                          "did you mean 'friction'\\?$")))
-      << message;
+  const int line = line_of(kScene, "materials.resin.friction");
+  EXPECT_EQ(error_of(text), kFile + ":" + std::to_string(line) +
+                                ": materials.resin.fricton: unknown key; did you mean 'friction'?");
   const std::string from_set = error_of(kScene, {"run.duraton=2"});
   EXPECT_EQ(from_set, kFile + ": --set run.duraton: unknown key; did you mean 'duration'?");
 }
