@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-# C is enabled because find_package(MPI COMPONENTS C) needs it once the PETSc back-end lands.
+# C is enabled because find_package(MPI COMPONENTS C) needs it (the PETSc back-end).
 project(fiberdem VERSION 0.1.0 LANGUAGES C CXX)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
@@ -15,6 +15,7 @@ option(FIBERDEM_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(FIBERDEM_BUILD_TESTS "Build the unit tests" ON)
 option(FIBERDEM_BUILD_BENCH "Build the benchmarks (Google Benchmark)" ON)
 option(FIBERDEM_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; ASan+UBSan everywhere)" OFF)
+option(FIBERDEM_PETSC "Build the PETSc linear-solver back-end where petsc-dev is installed" ON)
 
 add_library(fiberdem_warnings INTERFACE)
 target_compile_options(fiberdem_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
@@ -41,6 +42,24 @@ find_package(tomlplusplus 3.3 REQUIRED)
 find_package(CLI11 2.1 REQUIRED)
 find_package(fmt 9 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
+
+# PETSc (Debian's petsc-dev, through pkg-config) and MPI for it: optional. Without them the
+# code builds and integrator.linear_solver = "petsc" says how to get them.
+set(FIBERDEM_HAVE_PETSC OFF)
+if(FIBERDEM_PETSC)
+  find_package(PkgConfig)
+  find_package(MPI COMPONENTS C)
+  if(PkgConfig_FOUND AND MPI_C_FOUND)
+    pkg_check_modules(PETSc IMPORTED_TARGET PETSc>=3.18)
+  endif()
+  if(PETSc_FOUND)
+    set(FIBERDEM_HAVE_PETSC ON)
+  else()
+    message(WARNING "PETSc or MPI not found (apt-get install petsc-dev): building without the "
+                    "PETSc back-end")
+  endif()
+endif()
+message(STATUS "PETSc back-end: ${FIBERDEM_HAVE_PETSC}")
 if(FIBERDEM_FUZZ)  # toml++ header-only, so that its parser is instrumented too (coverage, ASan)
   set_property(TARGET tomlplusplus::tomlplusplus PROPERTY INTERFACE_COMPILE_OPTIONS
                -DTOML_HEADER_ONLY=1)

@@ -527,6 +527,11 @@ IntegratorSpec read_integrator(const TableReader& r, double duration) {
   in.max_step = r.opt_number("max_step", kPositive);
   in.order = r.opt_int("order", kOrder);
   in.contact_fraction = r.opt_number("contact_fraction", kFraction).value_or(in.contact_fraction);
+  in.petsc_options = read_table(r, "petsc", [](const TableReader& t) {
+    const toml::node* node = t.find("options");
+    if (node && node->is_string() && node->as_string()->get().empty()) return std::string();
+    return t.opt_string("options").value_or("");
+  });
   check_step(r, "dt", in.dt, duration);
   check_step(r, "max_step", in.max_step, duration);
   return in;

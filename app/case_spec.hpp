@@ -40,6 +40,7 @@ struct AbsoluteTolerances {
 struct IntegratorSpec {
   std::string method = "imex";  ///< a name of integrators/integrator_registry.hpp
   std::string linear_solver = "klu";
+  std::string petsc_options;  ///< [integrator.petsc] options: PETSc's, for linear_solver = "petsc"
   double rtol = 1e-4;
   AbsoluteTolerances atol;         ///< `atol = x` sets position; `atol = {position = ...}` each
   std::optional<double> dt;        ///< explicit step, s (default: safety * critical step)

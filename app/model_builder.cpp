@@ -15,6 +15,7 @@ IntegratorSettings integrator_settings(const IntegratorSpec& spec) {
   IntegratorSettings s;
   s.method = spec.method;
   s.linear_solver = spec.linear_solver;
+  s.linear_solver_options = spec.petsc_options;
   s.rtol = spec.rtol;
   s.atol_position = spec.atol.position;
   s.atol_orientation = spec.atol.orientation;

@@ -56,6 +56,7 @@ json case_json(const CaseSpec& c) {
               {"max_overlap", c.run.max_overlap}};
   json integ = {{"method", c.integrator.method},
                 {"linear_solver", c.integrator.linear_solver},
+                {"petsc", {{"options", c.integrator.petsc_options}}},
                 {"rtol", c.integrator.rtol},
                 {"safety", c.integrator.safety},
                 {"contact_fraction", c.integrator.contact_fraction}};

@@ -4,3 +4,7 @@ target_link_libraries(fiberdem_integrators
   PUBLIC fiberdem_model fiberdem_contact
   PRIVATE SUNDIALS::cvode SUNDIALS::arkode SUNDIALS::ida SUNDIALS::sunlinsolklu
           SUNDIALS::sunmatrixsparse SUNDIALS::nvecserial fiberdem_warnings)
+
+if(FIBERDEM_HAVE_PETSC)
+  add_subdirectory(petsc)
+endif()

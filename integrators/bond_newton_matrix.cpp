@@ -43,12 +43,14 @@ struct BondNewtonMatrix::Klu {
   }
 };
 
-BondNewtonMatrix::BondNewtonMatrix(const MechanicalSystem& system)
+BondNewtonMatrix::BondNewtonMatrix(const MechanicalSystem& system,
+                                   std::unique_ptr<SparseLinearSolver> backend)
     : system_(system),
       bodies_(system.body_count()),
       length_scale_(system.length_scale()),
       rate_scale_(system.rate_scale()),
-      klu_(std::make_unique<Klu>()) {
+      klu_(std::make_unique<Klu>()),
+      backend_(std::move(backend)) {
   neighbours_.assign(bodies_, {});
   for (std::size_t i = 0; i < bodies_; ++i) neighbours_[i].push_back(i);
   for (const auto& [a, b] : system.implicit_coupling()) {
@@ -96,11 +98,17 @@ BondNewtonMatrix::BondNewtonMatrix(const MechanicalSystem& system)
     colour_[j] = c;
     colours_ = std::max(colours_, c + 1);
   }
+  s_blocks_.assign(blocks_.size(), Mat6::Zero());
+  if (backend_) {
+    backend_->set_pattern(n, std::vector<std::int64_t>(colptr_.begin(), colptr_.end()),
+                          std::vector<std::int64_t>(rowind_.begin(), rowind_.end()));
+    solution_.resize(n);
+    return;
+  }
   tridiagonal_ = true;
   for (std::size_t j = 0; j < bodies_; ++j)
     for (const std::size_t i : neighbours_[j])
       if (i + 1 < j || i > j + 1) tridiagonal_ = false;
-  s_blocks_.assign(blocks_.size(), Mat6::Zero());
   if (tridiagonal_) {
     lower_.assign(bodies_, -1), upper_.assign(bodies_, -1);
     for (std::size_t i = 1; i < bodies_; ++i) {
@@ -233,6 +241,10 @@ void BondNewtonMatrix::factorise(const State& s, double c_damping, double c_stif
   for (std::size_t k = 0; k < blocks_.size(); ++k)
     for (int c = 0; c < 6; ++c)
       for (int r = 0; r < 6; ++r) values_[column_start_[k][c] + r] = s_blocks_[k](r, c);
+  if (backend_) {
+    backend_->setup(values_);
+    return;
+  }
   klu_common& common = klu_->common;
   if (klu_->numeric &&
       klu_refactor(colptr_.data(), rowind_.data(), values_.data(), klu_->symbolic, klu_->numeric,
@@ -259,6 +271,15 @@ void BondNewtonMatrix::solve(std::vector<double>& b) const {
       if (i + 1 < bodies_ && upper_[i + 1] >= 0) y -= s_blocks_[upper_[i + 1]] * part(i + 1);
       part(i) = inverses_[i] * y;
     }
+    return;
+  }
+  if (backend_) {
+    if (!backend_->solve(b, solution_, 0.0))
+      throw RecoverableEvaluationError(
+          "the bond Newton system did not converge in the linear "
+          "solver (" +
+          backend_->last_failure() + ")");
+    b.swap(solution_);
     return;
   }
   if (!klu_solve(klu_->symbolic, klu_->numeric, static_cast<int>(6 * bodies_), 1, b.data(),

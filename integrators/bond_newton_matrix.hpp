@@ -17,6 +17,8 @@
 ///   faster to solve than a general sparse LU, which pays on every Newton iteration.
 /// - Any other pattern goes to KLU: its symbolic analysis runs once, later factorisations are
 ///   numeric refactorisations.
+/// - With a back-end (integrator.linear_solver other than "klu"), every pattern goes to it: the
+///   CSC matrix at each factorise(), a solve to the back-end's own tolerance at each solve().
 ///
 /// Linearisation: MechanicalSystem::implicit_linearisation() where the system offers it
 /// (analytic), otherwise central finite differences over a distance-2 colouring of the bodies
@@ -30,13 +32,16 @@
 
 #include <Eigen/LU>
 
+#include "integrators/sparse_linear_solver.hpp"
 #include "model/mechanical_system.hpp"
 
 namespace fiberdem {
 
 class BondNewtonMatrix {
  public:
-  explicit BondNewtonMatrix(const MechanicalSystem& system);
+  /// backend: null for the built-in direct solvers (block-tridiagonal LU or KLU).
+  explicit BondNewtonMatrix(const MechanicalSystem& system,
+                            std::unique_ptr<SparseLinearSolver> backend = nullptr);
   ~BondNewtonMatrix();
   BondNewtonMatrix(const BondNewtonMatrix&) = delete;
   BondNewtonMatrix& operator=(const BondNewtonMatrix&) = delete;
@@ -46,8 +51,12 @@ class BondNewtonMatrix {
   /// Forms S with the last K and C and the masses at orientation s.q, and factorises it.
   /// Throws std::runtime_error when KLU fails (a singular matrix).
   void factorise(const State& s, double c_damping, double c_stiffness);
-  /// Solves S x = b in place; b has 6 entries per body.
+  /// Solves S x = b in place; b has 6 entries per body. A back-end solve that does not converge
+  /// throws RecoverableEvaluationError (the step is retried shorter); a back-end failure,
+  /// LinearSolverError.
   void solve(std::vector<double>& b) const;
+  /// Krylov iterations of the back-end (0 for the direct solvers).
+  std::int64_t linear_iterations() const { return backend_ ? backend_->iterations() : 0; }
 
   std::int64_t linearisations() const { return linearisations_; }
   std::int64_t factorisations() const { return factorisations_; }
@@ -78,6 +87,8 @@ class BondNewtonMatrix {
   std::vector<double> values_;
   std::vector<std::array<int, 6>> column_start_;
   std::unique_ptr<Klu> klu_;  ///< general patterns only
+  std::unique_ptr<SparseLinearSolver> backend_;
+  mutable std::vector<double> solution_;  ///< the back-end's x
   /// Block tridiagonal path: S blocks by body, the factors D'_i (LU) and W_i = L_i D'_{i-1}^-1.
   bool tridiagonal_ = false;
   std::vector<Mat6> s_blocks_;

@@ -43,14 +43,13 @@ class ImexNewmarkIntegrator final : public Integrator {
                         const IntegratorSettings& settings)
       : system_(system),
         settings_(settings),
-        newton_(system),
+        newton_(system, settings.linear_solver == "klu"
+                            ? nullptr
+                            : make_sparse_linear_solver(settings.linear_solver,
+                                                        {settings.linear_solver_options})),
         state_(initial),
         t_(t0),
         sampler_(initial, t0) {
-    if (settings.linear_solver != "klu")
-      throw std::invalid_argument(
-          fmt::format("integrator.linear_solver = \"{}\" is not available for imex; use \"klu\"",
-                      settings.linear_solver));
     cap_ = settings.dt ? *settings.dt : settings.max_step.value_or(inf);
     if (!std::isfinite(cap_)) cap_ = 100.0 * system.critical_steps().bond;
     const std::size_t n = system.body_count();
@@ -72,6 +71,7 @@ class ImexNewmarkIntegrator final : public Integrator {
     SolverStats s = stats_;
     s.jacobian_evaluations = newton_.linearisations();
     s.linear_setups = newton_.factorisations();
+    s.linear_iterations = newton_.linear_iterations();
     s.rhs_evaluations = stats_.rhs_evaluations + newton_.force_evaluations();
     s.current_order = 2;
     return s;
@@ -149,6 +149,8 @@ class ImexNewmarkIntegrator final : public Integrator {
         failure = "the implicit bond solve did not converge";
       } catch (const RecoverableEvaluationError& e) {
         failure = e.what();
+      } catch (const LinearSolverError& e) {
+        throw IntegrationError(fmt::format("imex: {} at t = {:.9g} s", e.what(), t_), t_);
       }
       ++stats_.failed_steps;
       if (halving == max_step_halvings)

@@ -56,8 +56,11 @@ struct Tolerances {
 };
 
 struct IntegratorSettings {
-  std::string method = "imex";        ///< a name in integrator_registry.hpp
-  std::string linear_solver = "klu";  ///< klu (petsc: a later back-end)
+  std::string method = "imex";  ///< a name in integrator_registry.hpp
+  /// klu (built into each method), or a registered back-end (integrators/sparse_linear_solver.hpp):
+  /// petsc, where the executable has it.
+  std::string linear_solver = "klu";
+  std::string linear_solver_options;  ///< the back-end's: [integrator.petsc] options
   double rtol = 1e-4;
   /// Unset absolute tolerances default to: position 1e-6 * length_scale, orientation 1e-6,
   /// velocity = position * rate_scale, angular velocity = orientation * rate_scale. Both scales

@@ -1,6 +1,7 @@
 #include "sundials_integrator.hpp"
 
 #include "integrators/analytic_jacobian.hpp"
+#include "integrators/sundials_linear_solver.hpp"
 
 #include <fmt/format.h>
 #include <sunlinsol/sunlinsol_klu.h>
@@ -52,19 +53,20 @@ SundialsIntegrator::SundialsIntegrator(MechanicalSystem& system, const State& in
       analytic_(system, pattern_),
       state_(initial),
       t_(t0) {
-  if (settings.linear_solver != "klu")
-    throw std::invalid_argument(fmt::format(
-        "integrator.linear_solver = \"{}\" is not available in this build; use \"klu\" (the "
-        "PETSc back-end is a separate, later component)",
-        settings.linear_solver));
   const auto n = static_cast<sunindextype>(ode_.size());
   y_.reset(N_VNew_Serial(n, ctx_));
   pack_state(initial, N_VGetArrayPointer(y_.get()));
   matrix_.reset(SUNSparseMatrix(n, n, pattern_.nonzeros(), CSC_MAT, ctx_));
   pattern_.write_pattern(SUNSparseMatrix_IndexPointers(matrix_.get()),
                          SUNSparseMatrix_IndexValues(matrix_.get()));
-  linear_solver_.reset(SUNLinSol_KLU(y_.get(), matrix_.get(), ctx_));
-  if (!linear_solver_) throw std::runtime_error("SUNLinSol_KLU failed");
+  if (settings.linear_solver == "klu") {
+    linear_solver_.reset(SUNLinSol_KLU(y_.get(), matrix_.get(), ctx_));
+    if (!linear_solver_) throw std::runtime_error("SUNLinSol_KLU failed");
+  } else {
+    backend_ = make_sparse_linear_solver(settings.linear_solver, {settings.linear_solver_options});
+    linear_solver_.reset(make_sundials_linear_solver(
+        *backend_, ctx_, [this](const std::string& message) { callback_error_ = message; }));
+  }
   const std::vector<double> atol = tolerance_vector(system.body_count(), tolerances_);
   typical_.resize(atol.size());
   for (std::size_t i = 0; i < atol.size(); ++i) typical_[i] = atol[i] / settings.rtol;

@@ -47,6 +47,7 @@
 #include "integrators/block_jacobian.hpp"
 #include "integrators/integrator.hpp"
 #include "integrators/rigid_body_ode.hpp"
+#include "integrators/sparse_linear_solver.hpp"
 
 namespace fiberdem {
 
@@ -155,6 +156,9 @@ class SundialsIntegrator : public Integrator {
   AnalyticJacobian analytic_;  ///< built once; fill() is false where the system has none
   NVectorPtr y_;
   SunMatrixPtr matrix_;
+  /// linear_solver other than "klu": the back-end under linear_solver_ (declared first, so
+  /// that it outlives it).
+  std::unique_ptr<SparseLinearSolver> backend_;
   LinearSolverPtr linear_solver_;
   std::vector<double> typical_;
   std::string callback_error_;  ///< message of a fatal exception inside a callback

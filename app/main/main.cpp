@@ -11,6 +11,9 @@
 #ifdef FIBERDEM_HAVE_BENCH
 #include "bench/bench_command.hpp"
 #endif
+#ifdef FIBERDEM_HAVE_PETSC
+#include "integrators/petsc/petsc_backend.hpp"
+#endif
 
 namespace {
 
@@ -29,12 +32,15 @@ CLI::App* add_sweep_subcommand(CLI::App& app, const char* name, const char* what
 }  // namespace
 
 int main(int argc, char** argv) {
+#ifdef FIBERDEM_HAVE_PETSC
+  fiberdem::register_petsc_linear_solver();  // initialised only if a run asks for it
+#endif
   CLI::App app{"fiberdem: flexible fiber packings under impact (bonded sphero-cylinder DEM)"};
   app.require_subcommand(1);
 
   fiberdem::RunCommandOptions run;
   auto* run_cmd = app.add_subcommand("run", "Run a TOML case; results go to [output] dir");
-  run_cmd->add_option("case", run.case_path, "Case file (TOML)")
+  run_cmd->add_option("case", run.case_path, "Case file (TOML), or a run's summary.json")
       ->required()
       ->check(CLI::ExistingFile);
   run_cmd

@@ -1,0 +1,162 @@
+#include "integrators/petsc/petsc_ksp_solver.hpp"
+
+#include <fmt/format.h>
+
+#include <climits>
+#include <cstdlib>
+
+#include "integrators/petsc/petsc_backend.hpp"
+
+namespace fiberdem {
+namespace {
+
+constexpr const char* kDefaults =
+    "-ksp_type gmres -pc_type bjacobi -sub_pc_type ilu -ksp_rtol 1e-10 -ksp_max_it 200";
+
+/// Makes `options` PETSc's default database for a scope: objects read their options when they
+/// are set up (block Jacobi makes its sub-solvers then), so every call that may set up runs
+/// under it.
+class OptionsScope {
+ public:
+  explicit OptionsScope(PetscOptions options) {
+    check_petsc(PetscOptionsPush(options), "PetscOptionsPush");
+  }
+  ~OptionsScope() { PetscOptionsPop(); }
+  OptionsScope(const OptionsScope&) = delete;
+  OptionsScope& operator=(const OptionsScope&) = delete;
+};
+
+bool name_is(const char* name, std::initializer_list<const char*> names) {
+  for (const char* n : names)
+    if (std::string_view(name) == n) return true;
+  return false;
+}
+
+}  // namespace
+
+PetscKspSolver::PetscKspSolver(const LinearSolverOptions& options) {
+  initialise_petsc();
+  check_petsc(PetscOptionsCreate(&options_), "PetscOptionsCreate");
+  check_petsc(PetscOptionsInsertString(options_, kDefaults), "PetscOptionsInsertString (defaults)");
+  check_petsc(PetscOptionsInsertString(options_, options.options.c_str()),
+              fmt::format("reading [integrator.petsc] options \"{}\"", options.options).c_str());
+  if (const char* environment = std::getenv("PETSC_OPTIONS"))
+    check_petsc(PetscOptionsInsertString(options_, environment),
+                "PetscOptionsInsertString (PETSC_OPTIONS)");
+  const OptionsScope scope(options_);
+  check_petsc(KSPCreate(PETSC_COMM_SELF, &ksp_), "KSPCreate");
+  check_petsc(KSPSetFromOptions(ksp_), "KSPSetFromOptions");
+  // Right preconditioning and the unpreconditioned norm, so that the tolerance bounds the true
+  // residual, where the method allows it and the options did not choose otherwise.
+  KSPType type = nullptr;
+  check_petsc(KSPGetType(ksp_, &type), "KSPGetType");
+  PetscBool side = PETSC_FALSE, norm = PETSC_FALSE;
+  PetscOptionsHasName(options_, nullptr, "-ksp_pc_side", &side);
+  PetscOptionsHasName(options_, nullptr, "-ksp_norm_type", &norm);
+  if (!side && !norm && name_is(type, {KSPGMRES, KSPFGMRES, KSPLGMRES, KSPBCGS, KSPGCR})) {
+    check_petsc(KSPSetPCSide(ksp_, PC_RIGHT), "KSPSetPCSide");
+    check_petsc(KSPSetNormType(ksp_, KSP_NORM_UNPRECONDITIONED), "KSPSetNormType");
+  }
+  PetscReal rtol = 0, abstol = 0, dtol = 0;
+  PetscInt max_it = 0;
+  check_petsc(KSPGetTolerances(ksp_, &rtol, &abstol, &dtol, &max_it), "KSPGetTolerances");
+  relative_tolerance_ = rtol;
+}
+
+PetscKspSolver::~PetscKspSolver() {
+  if (b_) VecDestroy(&b_);
+  if (x_) VecDestroy(&x_);
+  if (matrix_) MatDestroy(&matrix_);
+  if (ksp_) KSPDestroy(&ksp_);
+  if (options_) PetscOptionsDestroy(&options_);
+}
+
+void PetscKspSolver::set_pattern(std::size_t n, std::span<const std::int64_t> column_starts,
+                                 std::span<const std::int64_t> row_indices) {
+  if (matrix_) throw LinearSolverError("PETSc back-end: the pattern is set once");
+  if (n > static_cast<std::size_t>(INT_MAX) ||
+      row_indices.size() > static_cast<std::size_t>(INT_MAX))
+    throw LinearSolverError(fmt::format(
+        "PETSc back-end: {} unknowns and {} nonzeros exceed Debian's PETSc, built with 32-bit "
+        "indices",
+        n, row_indices.size()));
+  n_ = n;
+  // CSC -> CSR: count per row, then place column by column (rows within a column ascend, so
+  // columns within a row do too).
+  row_starts_.assign(n + 1, 0);
+  for (const std::int64_t r : row_indices) ++row_starts_[static_cast<std::size_t>(r) + 1];
+  for (std::size_t i = 0; i < n; ++i) row_starts_[i + 1] += row_starts_[i];
+  std::vector<PetscInt> next(row_starts_.begin(), row_starts_.end() - 1);
+  columns_.resize(row_indices.size());
+  csr_of_csc_.resize(row_indices.size());
+  for (std::size_t c = 0; c < n; ++c)
+    for (auto k = static_cast<std::size_t>(column_starts[c]);
+         k < static_cast<std::size_t>(column_starts[c + 1]); ++k) {
+      const auto at = static_cast<std::size_t>(next[static_cast<std::size_t>(row_indices[k])]++);
+      columns_[at] = static_cast<PetscInt>(c);
+      csr_of_csc_[k] = at;
+    }
+  values_.assign(row_indices.size(), 0.0);
+  const auto size = static_cast<PetscInt>(n);
+  check_petsc(MatCreateSeqAIJWithArrays(PETSC_COMM_SELF, size, size, row_starts_.data(),
+                                        columns_.data(), values_.data(), &matrix_),
+              "MatCreateSeqAIJWithArrays");
+  check_petsc(VecCreateSeqWithArray(PETSC_COMM_SELF, 1, size, nullptr, &b_),
+              "VecCreateSeqWithArray");
+  check_petsc(VecCreateSeqWithArray(PETSC_COMM_SELF, 1, size, nullptr, &x_),
+              "VecCreateSeqWithArray");
+}
+
+void PetscKspSolver::setup(std::span<const double> values) {
+  if (!matrix_ || values.size() != values_.size())
+    throw LinearSolverError("PETSc back-end: setup before set_pattern, or values of another size");
+  for (std::size_t k = 0; k < values.size(); ++k) values_[csr_of_csc_[k]] = values[k];
+  // The arrays are the matrix's own: assembly marks the values as changed for the preconditioner.
+  check_petsc(MatAssemblyBegin(matrix_, MAT_FINAL_ASSEMBLY), "MatAssemblyBegin");
+  check_petsc(MatAssemblyEnd(matrix_, MAT_FINAL_ASSEMBLY), "MatAssemblyEnd");
+  const OptionsScope scope(options_);
+  check_petsc(KSPSetOperators(ksp_, matrix_, matrix_), "KSPSetOperators");
+  check_petsc(KSPSetUp(ksp_), "KSPSetUp");
+}
+
+bool PetscKspSolver::solve(std::span<const double> b, std::span<double> x, double tolerance) {
+  if (b.size() != n_ || x.size() != n_)
+    throw LinearSolverError("PETSc back-end: a solve of the wrong size");
+  const OptionsScope scope(options_);
+  check_petsc(KSPSetTolerances(ksp_, relative_tolerance_, tolerance > 0.0 ? tolerance : 1e-50,
+                               PETSC_DEFAULT, PETSC_DEFAULT),
+              "KSPSetTolerances");
+  check_petsc(VecPlaceArray(b_, b.data()), "VecPlaceArray");
+  check_petsc(VecPlaceArray(x_, x.data()), "VecPlaceArray");
+  const PetscErrorCode solved = KSPSolve(ksp_, b_, x_);
+  VecResetArray(b_);
+  VecResetArray(x_);
+  check_petsc(solved, "KSPSolve");
+  KSPConvergedReason reason = KSP_CONVERGED_ITERATING;
+  PetscInt its = 0;
+  PetscReal residual = 0.0;
+  check_petsc(KSPGetConvergedReason(ksp_, &reason), "KSPGetConvergedReason");
+  check_petsc(KSPGetIterationNumber(ksp_, &its), "KSPGetIterationNumber");
+  check_petsc(KSPGetResidualNorm(ksp_, &residual), "KSPGetResidualNorm");
+  iterations_ += its;
+  residual_ = residual;
+  if (reason > 0) {
+    last_failure_.clear();
+    return true;
+  }
+  last_failure_ = fmt::format("KSP {}: {} after {} iterations, residual {:.3g}", description(),
+                              KSPConvergedReasons[reason], its, residual);
+  return false;
+}
+
+std::string PetscKspSolver::description() const {
+  KSPType ksp_type = nullptr;
+  PC pc = nullptr;
+  PCType pc_type = nullptr;
+  KSPGetType(ksp_, &ksp_type);
+  KSPGetPC(ksp_, &pc);
+  if (pc) PCGetType(pc, &pc_type);
+  return fmt::format("{}, {}", ksp_type ? ksp_type : "?", pc_type ? pc_type : "?");
+}
+
+}  // namespace fiberdem

@@ -1,0 +1,59 @@
+#pragma once
+/// The PETSc back-end of integrator.linear_solver = "petsc": a KSP (Krylov method and
+/// preconditioner) on the Newton matrix, serial (PETSC_COMM_SELF).
+///
+/// Default: GMRES, right-preconditioned, converging on the unpreconditioned residual (the norm
+/// SUNDIALS' tolerance bounds), with block Jacobi and ILU(0) in each block. Why: the bond Newton
+/// matrix of fibers is block tridiagonal in body order (6x6 blocks of each element with its
+/// neighbours; fibers do not couple), and ILU(0) of a block-tridiagonal matrix with dense blocks
+/// has no fill outside the pattern, so it is the exact LU: GMRES converges in one iteration per
+/// solve, at the cost of a sparse LU. On one rank block Jacobi is one block; across ranks (a
+/// distributed bond system) it stays a sound default where ILU itself is not available.
+///
+/// Options, later ones winning: these defaults, then `[integrator.petsc] options` of the case
+/// ("-ksp_type bcgs -pc_type jacobi"), then the PETSC_OPTIONS environment variable (PETSc's
+/// options database), so that a user can try a method without editing the case.
+
+#include <petscksp.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "integrators/sparse_linear_solver.hpp"
+
+namespace fiberdem {
+
+class PetscKspSolver final : public SparseLinearSolver {
+ public:
+  explicit PetscKspSolver(const LinearSolverOptions& options);
+  ~PetscKspSolver() override;
+  PetscKspSolver(const PetscKspSolver&) = delete;
+  PetscKspSolver& operator=(const PetscKspSolver&) = delete;
+
+  void set_pattern(std::size_t n, std::span<const std::int64_t> column_starts,
+                   std::span<const std::int64_t> row_indices) override;
+  void setup(std::span<const double> values) override;
+  bool solve(std::span<const double> b, std::span<double> x, double tolerance) override;
+  std::int64_t iterations() const override { return iterations_; }
+  double residual_norm() const override { return residual_; }
+  std::string description() const override;
+  std::string last_failure() const override { return last_failure_; }
+
+ private:
+  PetscOptions options_ = nullptr;  ///< this solver's options database (see the header)
+  KSP ksp_ = nullptr;
+  Mat matrix_ = nullptr;
+  Vec b_ = nullptr, x_ = nullptr;
+  std::size_t n_ = 0;
+  // The matrix in CSR (PETSc's AIJ), on these arrays; csr_of_csc_[k]: where CSC value k goes.
+  std::vector<PetscInt> row_starts_, columns_;
+  std::vector<PetscScalar> values_;
+  std::vector<std::size_t> csr_of_csc_;
+  double relative_tolerance_ = 1e-10;  ///< -ksp_rtol, after the options
+  std::int64_t iterations_ = 0;
+  double residual_ = 0.0;
+  std::string last_failure_;
+};
+
+}  // namespace fiberdem
