@@ -30,11 +30,13 @@ class SparseLinearSolver {
   /// New values in the pattern's order (a factorisation or a preconditioner set-up). Throws
   /// LinearSolverError when the back-end fails.
   virtual void setup(std::span<const double> values) = 0;
-  /// x = A^-1 b. tolerance > 0: a bound on the 2-norm of the residual b - A x (what SUNDIALS'
-  /// iterative-solver interface asks for); 0: the back-end's own (relative) tolerance. Returns
-  /// false when the solve did not converge (a recoverable failure: the caller may shorten the
-  /// step); throws LinearSolverError when the back-end fails.
-  virtual bool solve(std::span<const double> b, std::span<double> x, double tolerance) = 0;
+  /// x = A^-1 b. tolerance > 0: a bound on the 2-norm of the residual, weighted when weights
+  /// are given: |diag(weights) (b - A x)|_2 <= tolerance (what SUNDIALS' iterative-solver
+  /// interface asks for, with its error weights); 0: the back-end's own (relative) tolerance.
+  /// Returns false when the solve did not converge (a recoverable failure: the caller may
+  /// shorten the step); throws LinearSolverError when the back-end fails.
+  virtual bool solve(std::span<const double> b, std::span<double> x, double tolerance,
+                     std::span<const double> weights = {}) = 0;
 
   /// Iterations of all solves so far (Krylov iterations; a direct solver counts one per solve).
   virtual std::int64_t iterations() const = 0;

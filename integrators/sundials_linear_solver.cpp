@@ -16,6 +16,7 @@ struct Content {
   bool has_pattern = false;
   int last_iterations = 0;
   N_Vector residual = nullptr;  ///< b - A x of the last solve (IDA asks for it)
+  N_Vector weights = nullptr;   ///< the solver's error weights (set before each solve)
   sunindextype last_flag = SUNLS_SUCCESS;
 };
 
@@ -71,9 +72,14 @@ int solve(SUNLinearSolver s, SUNMatrix a, N_Vector x, N_Vector b, realtype toler
   return guarded(c, [&] {
     const auto n = static_cast<std::size_t>(N_VGetLength(b));
     const std::int64_t before = c.backend->iterations();
+    // With the weights the tolerance is the solver's own, in its weighted norm. Without them
+    // SUNDIALS divides it by the mean weight, which misjudges a state whose components differ
+    // by orders of magnitude in scale (positions, quaternions, velocities).
+    std::span<const double> weights;
+    if (c.weights) weights = std::span<const double>(N_VGetArrayPointer(c.weights), n);
     const bool converged = c.backend->solve(std::span<const double>(N_VGetArrayPointer(b), n),
                                             std::span<double>(N_VGetArrayPointer(x), n),
-                                            tolerance > 0.0 ? tolerance : 0.0);
+                                            tolerance > 0.0 ? tolerance : 0.0, weights);
     c.last_iterations = static_cast<int>(c.backend->iterations() - before);
     if (!c.residual) c.residual = N_VClone(b);
     if (!c.residual || SUNMatMatvec(a, x, c.residual) != 0)
@@ -89,6 +95,13 @@ int num_iters(SUNLinearSolver s) {
 
 realtype res_norm(SUNLinearSolver s) {
   return content(s).backend->residual_norm();
+}
+
+/// s1 scales the residual (left scaling); s2, the solution, is not needed: the back-end solves
+/// the unscaled system and measures its residual in s1's weighted norm.
+int set_scaling_vectors(SUNLinearSolver s, N_Vector s1, N_Vector) {
+  content(s).weights = s1;
+  return SUNLS_SUCCESS;
 }
 
 N_Vector residual(SUNLinearSolver s) {
@@ -123,6 +136,7 @@ SUNLinearSolver make_sundials_linear_solver(SparseLinearSolver& backend, SUNCont
   s->ops->numiters = num_iters;
   s->ops->resnorm = res_norm;
   s->ops->resid = residual;
+  s->ops->setscalingvectors = set_scaling_vectors;
   s->ops->lastflag = last_flag;
   s->ops->free = free_solver;
   return s;

@@ -4,8 +4,8 @@
 /// dF/dy + c dF/dy') with any registered back-end: the matrix stays SUNDIALS' CSC sparse matrix,
 /// filled by the Jacobian callback as for KLU, and its values go to the back-end at each setup.
 ///
-/// Type SUNLINEARSOLVER_MATRIX_ITERATIVE: the solvers then pass a tolerance to each solve, an
-/// absolute bound on the unscaled 2-norm of the residual (no scaling vectors are taken), and
+/// Type SUNLINEARSOLVER_MATRIX_ITERATIVE: the solvers then pass a tolerance to each solve, a
+/// bound on the residual in their error-weighted 2-norm (the scaling vectors are taken), and
 /// read the iteration count, so that an iterative back-end stops as soon as the Newton iteration
 /// allows. A solve that does not converge is a recoverable failure (the solver shortens the
 /// step); a back-end error is unrecoverable, and its message goes to on_error.

@@ -39,3 +39,8 @@ endforeach()
 
 # Fuzz targets and the replay of their committed corpora (tests/fuzz/CMakeLists.txt).
 add_subdirectory(fuzz)
+
+# The PETSc back-end's tests (their own binary: see tests/petsc/CMakeLists.txt).
+if(TARGET fiberdem_petsc)
+  add_subdirectory(petsc)
+endif()

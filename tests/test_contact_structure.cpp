@@ -204,11 +204,12 @@ TEST(ContactVerletList, HoldsExactlyThePairsWithinTheSkinWithTheirIncidence) {
     for (int j = i + 1; j < n; ++j) {
       const ContactShape& sj = sc.shapes[j];
       if (sj.kind == Kind::plate) continue;
-      const int span = std::max(
-          1, static_cast<int>(std::ceil((2.0 * si.radius + skin) / (2.0 * si.half_length))));
-      if (si.kind == Kind::element && sj.kind == Kind::element && si.fiber == sj.fiber &&
-          std::abs(si.element - sj.element) <= span)
-        continue;
+      if (si.kind == Kind::element && sj.kind == Kind::element && si.fiber == sj.fiber) {
+        // (Elements only: a sphere's zero half-length would make the span infinite.)
+        const int span = std::max(
+            1, static_cast<int>(std::ceil((2.0 * si.radius + skin) / (2.0 * si.half_length))));
+        if (std::abs(si.element - sj.element) <= span) continue;
+      }
       const double reach = bounds[i] + bounds[j] + skin;
       if ((sc.state.x[i] - sc.state.x[j]).squaredNorm() <= reach * reach)
         expected.insert({body_pair(sc.shapes, i, j).a, body_pair(sc.shapes, i, j).b});

@@ -35,6 +35,15 @@ bool name_is(const char* name, std::initializer_list<const char*> names) {
 }  // namespace
 
 PetscKspSolver::PetscKspSolver(const LinearSolverOptions& options) {
+  try {
+    configure(options);
+  } catch (const LinearSolverError& e) {
+    throw LinearSolverError(
+        fmt::format("integrator.petsc.options \"{}\": {}", options.options, e.what()));
+  }
+}
+
+void PetscKspSolver::configure(const LinearSolverOptions& options) {
   initialise_petsc();
   check_petsc(PetscOptionsCreate(&options_), "PetscOptionsCreate");
   check_petsc(PetscOptionsInsertString(options_, kDefaults), "PetscOptionsInsertString (defaults)");
@@ -57,13 +66,38 @@ PetscKspSolver::PetscKspSolver(const LinearSolverOptions& options) {
     check_petsc(KSPSetPCSide(ksp_, PC_RIGHT), "KSPSetPCSide");
     check_petsc(KSPSetNormType(ksp_, KSP_NORM_UNPRECONDITIONED), "KSPSetNormType");
   }
+  check_petsc(KSPConvergedDefaultCreate(&default_test_), "KSPConvergedDefaultCreate");
+  check_petsc(KSPSetConvergenceTest(ksp_, &PetscKspSolver::converged, this, nullptr),
+              "KSPSetConvergenceTest");
   PetscReal rtol = 0, abstol = 0, dtol = 0;
   PetscInt max_it = 0;
   check_petsc(KSPGetTolerances(ksp_, &rtol, &abstol, &dtol, &max_it), "KSPGetTolerances");
   relative_tolerance_ = rtol;
 }
 
+PetscErrorCode PetscKspSolver::converged(KSP ksp, PetscInt iteration, PetscReal norm,
+                                         KSPConvergedReason* reason, void* self_pointer) {
+  auto* self = static_cast<PetscKspSolver*>(self_pointer);
+  PetscErrorCode e = KSPConvergedDefault(ksp, iteration, norm, reason, self->default_test_);
+  // Not at iteration 0: the caller has tested b itself (SUNDIALS does), and the solution vector
+  // is only built from the Krylov space after an iteration.
+  if (e != 0 || *reason != KSP_CONVERGED_ITERATING || !(self->weighted_tolerance_ > 0.0) ||
+      iteration == 0)
+    return e;
+  Vec r = nullptr;
+  if ((e = KSPBuildResidual(ksp, self->work_, self->residual_vector_, &r)) != 0) return e;
+  if ((e = VecPointwiseMult(r, r, self->weights_)) != 0) return e;
+  PetscReal weighted = 0.0;
+  if ((e = VecNorm(r, NORM_2, &weighted)) != 0) return e;
+  if (weighted <= self->weighted_tolerance_) *reason = KSP_CONVERGED_ATOL;
+  return 0;
+}
+
 PetscKspSolver::~PetscKspSolver() {
+  if (weights_) VecDestroy(&weights_);
+  if (work_) VecDestroy(&work_);
+  if (residual_vector_) VecDestroy(&residual_vector_);
+  if (default_test_) KSPConvergedDefaultDestroy(default_test_);
   if (b_) VecDestroy(&b_);
   if (x_) VecDestroy(&x_);
   if (matrix_) MatDestroy(&matrix_);
@@ -105,6 +139,10 @@ void PetscKspSolver::set_pattern(std::size_t n, std::span<const std::int64_t> co
               "VecCreateSeqWithArray");
   check_petsc(VecCreateSeqWithArray(PETSC_COMM_SELF, 1, size, nullptr, &x_),
               "VecCreateSeqWithArray");
+  check_petsc(VecCreateSeqWithArray(PETSC_COMM_SELF, 1, size, nullptr, &weights_),
+              "VecCreateSeqWithArray");
+  check_petsc(VecCreateSeq(PETSC_COMM_SELF, size, &work_), "VecCreateSeq");
+  check_petsc(VecCreateSeq(PETSC_COMM_SELF, size, &residual_vector_), "VecCreateSeq");
 }
 
 void PetscKspSolver::setup(std::span<const double> values) {
@@ -119,18 +157,24 @@ void PetscKspSolver::setup(std::span<const double> values) {
   check_petsc(KSPSetUp(ksp_), "KSPSetUp");
 }
 
-bool PetscKspSolver::solve(std::span<const double> b, std::span<double> x, double tolerance) {
-  if (b.size() != n_ || x.size() != n_)
+bool PetscKspSolver::solve(std::span<const double> b, std::span<double> x, double tolerance,
+                           std::span<const double> weights) {
+  if (b.size() != n_ || x.size() != n_ || (!weights.empty() && weights.size() != n_))
     throw LinearSolverError("PETSc back-end: a solve of the wrong size");
   const OptionsScope scope(options_);
-  check_petsc(KSPSetTolerances(ksp_, relative_tolerance_, tolerance > 0.0 ? tolerance : 1e-50,
-                               PETSC_DEFAULT, PETSC_DEFAULT),
+  const bool weighted = tolerance > 0.0 && !weights.empty();
+  weighted_tolerance_ = weighted ? tolerance : 0.0;
+  const double absolute = tolerance > 0.0 && !weighted ? tolerance : 1e-50;
+  check_petsc(KSPSetTolerances(ksp_, relative_tolerance_, absolute, PETSC_DEFAULT, PETSC_DEFAULT),
               "KSPSetTolerances");
   check_petsc(VecPlaceArray(b_, b.data()), "VecPlaceArray");
   check_petsc(VecPlaceArray(x_, x.data()), "VecPlaceArray");
+  if (weighted) check_petsc(VecPlaceArray(weights_, weights.data()), "VecPlaceArray");
+  check_petsc(VecSet(x_, 0.0), "VecSet");  // the initial guess is zero: make the vector so
   const PetscErrorCode solved = KSPSolve(ksp_, b_, x_);
   VecResetArray(b_);
   VecResetArray(x_);
+  if (weighted) VecResetArray(weights_);
   check_petsc(solved, "KSPSolve");
   KSPConvergedReason reason = KSP_CONVERGED_ITERATING;
   PetscInt its = 0;

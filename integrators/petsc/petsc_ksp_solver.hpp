@@ -34,17 +34,27 @@ class PetscKspSolver final : public SparseLinearSolver {
   void set_pattern(std::size_t n, std::span<const std::int64_t> column_starts,
                    std::span<const std::int64_t> row_indices) override;
   void setup(std::span<const double> values) override;
-  bool solve(std::span<const double> b, std::span<double> x, double tolerance) override;
+  bool solve(std::span<const double> b, std::span<double> x, double tolerance,
+             std::span<const double> weights = {}) override;
   std::int64_t iterations() const override { return iterations_; }
   double residual_norm() const override { return residual_; }
   std::string description() const override;
   std::string last_failure() const override { return last_failure_; }
 
  private:
+  void configure(const LinearSolverOptions& options);
+  /// PETSc's default test (relative tolerance, divergence, iteration limit), then, with weights,
+  /// the weighted norm of the true residual against the tolerance.
+  static PetscErrorCode converged(KSP ksp, PetscInt iteration, PetscReal norm,
+                                  KSPConvergedReason* reason, void* self);
+
   PetscOptions options_ = nullptr;  ///< this solver's options database (see the header)
   KSP ksp_ = nullptr;
   Mat matrix_ = nullptr;
   Vec b_ = nullptr, x_ = nullptr;
+  Vec weights_ = nullptr, work_ = nullptr, residual_vector_ = nullptr;
+  void* default_test_ = nullptr;     ///< KSPConvergedDefault's context
+  double weighted_tolerance_ = 0.0;  ///< of the current solve; 0: no weighted test
   std::size_t n_ = 0;
   // The matrix in CSR (PETSc's AIJ), on these arrays; csr_of_csc_[k]: where CSC value k goes.
   std::vector<PetscInt> row_starts_, columns_;

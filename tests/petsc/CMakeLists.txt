@@ -1,0 +1,6 @@
+# The PETSc back-end's tests, in their own binary (PETSc adds a few tenths of a second to every
+# start of a binary that links it; the core binary stays without it).
+add_executable(fiberdem_petsc_tests test_petsc_ksp.cpp test_petsc_methods.cpp)
+target_link_libraries(fiberdem_petsc_tests PRIVATE fiberdem_petsc fiberdem_app GTest::gtest_main
+                      fiberdem_warnings)
+gtest_discover_tests(fiberdem_petsc_tests DISCOVERY_TIMEOUT 60 TEST_PREFIX petsc.)
