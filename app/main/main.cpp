@@ -6,6 +6,7 @@
 #include "app/impact_run.hpp"
 #include "app/run_command.hpp"
 #include "sweep/compare_command.hpp"
+#include "sweep/launcher_rank.hpp"
 #include "sweep/sweep_command.hpp"
 #include "verification/verify_command.hpp"
 #ifdef FIBERDEM_HAVE_BENCH
@@ -109,6 +110,14 @@ int main(int argc, char** argv) {
   // that still escapes (a file operation after validation, an allocation) is a failure of the
   // run, exit 2, never std::terminate.
   try {
+    if ((*run_cmd || *pack_cmd) && fiberdem::launcher_rank().size > 1) {
+      // Every rank would run the whole case into the same output directory.
+      std::cerr << "fiberdem: error: " << (*run_cmd ? "run" : "pack")
+                << " runs on one MPI rank in this version (the distributed bond solve is not "
+                   "built yet); under mpirun, use `fiberdem sweep`, which shares its points out "
+                   "over the ranks, or start run without mpirun\n";
+      return 1;
+    }
     if (*run_cmd) return fiberdem::run_command(run);
     if (*pack_cmd) return fiberdem::pack_command(pack);
     if (*sweep_cmd) return fiberdem::sweep_command(sweep);
