@@ -4,3 +4,9 @@ add_executable(fiberdem_petsc_tests test_petsc_ksp.cpp test_petsc_methods.cpp)
 target_link_libraries(fiberdem_petsc_tests PRIVATE fiberdem_petsc fiberdem_app GTest::gtest_main
                       fiberdem_warnings)
 gtest_discover_tests(fiberdem_petsc_tests DISCOVERY_TIMEOUT 60 TEST_PREFIX petsc.)
+
+# Through the executable: petsc runs, mpirun with one rank, two ranks refused, failure paths.
+add_test(NAME petsc_runs
+         COMMAND ${FIBERDEM_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/petsc_runs.py
+                 $<TARGET_FILE:fiberdem> ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/petsc-runs)
+set_tests_properties(petsc_runs PROPERTIES TIMEOUT 300)
