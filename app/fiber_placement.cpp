@@ -82,7 +82,10 @@ std::vector<PlacedFiber> place_random_fibers(const FiberPlacement& p, std::mt199
         throw std::runtime_error("place_random_fibers: bed too dense");
       const double rr = R * std::sqrt(uni(rng)), th = 2.0 * pi * uni(rng);
       const Vec3 c(rr * std::cos(th), rr * std::sin(th), H * uni(rng));
-      Vec3 dir(normal(rng), normal(rng), normal(rng));
+      // One draw per statement: the order of a call's arguments is the compiler's (GCC takes
+      // them last to first; this keeps its packings), and a packing must be the seed's alone.
+      const double dz = normal(rng), dy = normal(rng), dx = normal(rng);
+      Vec3 dir(dx, dy, dz);
       dir.normalize();
       const Vec3 start = c - half_axis * dir, end = c + half_axis * dir;
       // walls: the ends (the deepest points of a capsule against a plane or the inner cylinder)

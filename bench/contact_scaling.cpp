@@ -33,7 +33,6 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-
 }  // namespace
 
 ContactBed make_contact_bed(int elements, std::uint32_t seed, double max_overlap) {
@@ -62,8 +61,10 @@ ContactBed make_contact_bed(int elements, std::uint32_t seed, double max_overlap
   const FiberPlacement placement{fibers, elements_per_fiber, radius, axis_length, R,
                                  H,      max_overlap};
   const std::vector<PlacedFiber> placed = place_random_fibers(placement, rng, [&](int) {
-    fiber_motion.emplace_back(velocity_scale * Vec3(normal(rng), normal(rng), normal(rng)),
-                              spin_scale * Vec3(normal(rng), normal(rng), normal(rng)));
+    // One draw per declarator (argument order is the compiler's; GCC's kept).
+    const double wz = normal(rng), wy = normal(rng), wx = normal(rng);
+    const double vz = normal(rng), vy = normal(rng), vx = normal(rng);
+    fiber_motion.emplace_back(velocity_scale * Vec3(vx, vy, vz), spin_scale * Vec3(wx, wy, wz));
   });
   const Vec3 axis_z = Vec3::UnitZ();
   for (const PlacedFiber& pf : placed) {

@@ -14,6 +14,13 @@
 
 namespace {
 
+/// Three draws, last component first (sequenced: a call's argument order is the compiler's).
+template <class Distribution, class Rng>
+fiberdem::Vec3 noise_vector(Distribution& noise, Rng& rng) {
+  const double z = noise(rng), y = noise(rng), x = noise(rng);
+  return fiberdem::Vec3(x, y, z);
+}
+
 using namespace fiberdem;
 
 /// `fibers` straight fibers of 10 elements each, slightly perturbed from rest.
@@ -30,7 +37,7 @@ DemSystem make_bed(int fibers, State& perturbed) {
   perturbed = sys.initial_state();
   std::mt19937 rng(1);
   std::normal_distribution<double> noise(0.0, 1e-5);
-  for (auto& x : perturbed.x) x += Vec3(noise(rng), noise(rng), noise(rng));
+  for (auto& x : perturbed.x) x += noise_vector(noise, rng);
   return sys;
 }
 
@@ -93,9 +100,9 @@ void BM_BedJacobian(benchmark::State& st) {
   std::mt19937 rng(1);
   std::normal_distribution<double> noise(0.0, 1.0);
   for (std::size_t i = 0; i < s.size(); ++i) {
-    s.x[i] += 1e-5 * Vec3(noise(rng), noise(rng), noise(rng));
-    s.q[i] = (quat_exp(1e-2 * Vec3(noise(rng), noise(rng), noise(rng))) * s.q[i]).normalized();
-    s.w[i] = Vec3(noise(rng), noise(rng), noise(rng));
+    s.x[i] += 1e-5 * noise_vector(noise, rng);
+    s.q[i] = (quat_exp(1e-2 * noise_vector(noise, rng)) * s.q[i]).normalized();
+    s.w[i] = noise_vector(noise, rng);
   }
   RigidBodyOde ode(sys);
   BlockJacobian jac(sys.body_count(), sys.implicit_coupling());

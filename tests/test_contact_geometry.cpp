@@ -87,8 +87,10 @@ TEST(ContactGeometry, SegmentClosestPointsMatchBruteForce) {
           q1 = p0 + (2.0 * u(rng)) * d;
           break;
         case 3:  // nearly parallel (angle ~1e-12 .. 1e-5 rad)
-          q1 = q0 + d + std::pow(10.0, -12.0 + 7.0 * std::abs(u(rng))) * random_vec(rng, 1.0);
-          break;
+        {
+          const double size = std::pow(10.0, -12.0 + 7.0 * std::abs(u(rng)));  // sequenced
+          q1 = q0 + d + size * random_vec(rng, 1.0);
+        } break;
         case 4:  // crossing: Q passes through a point of P
           q0 = p0 + std::abs(u(rng)) * d - 0.5 * (q1 - q0);
           q1 = q0 + random_vec(rng, 1.0);
@@ -353,7 +355,6 @@ TEST(ContactGeometry, AnyPerpendicular) {
     EXPECT_NEAR(p.dot(v), 0.0, 1e-15 * v.norm());
   }
 }
-
 
 /// Force (on B) and torque about `about` of a Hertz-like law share * overlap^1.5 along the
 /// normal, summed over a pair's points: what a continuous contact must keep continuous.

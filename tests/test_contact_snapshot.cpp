@@ -86,13 +86,17 @@ Scene bed(int fibers, int spheres, double container, double height, unsigned see
   const double r = 0.4e-3, h = 0.5e-3;
   auto random_motion = [&](const ContactShape& c, const BodyInertia& b, const Vec3& x,
                            const Quat& q) {
-    sc.add(c, b, x, q, test::random_vec(rng, speed), test::random_vec(rng, 400.0 * speed));
+    const Vec3 w = test::random_vec(rng, 400.0 * speed);  // sequenced: see test_support.hpp
+    const Vec3 v = test::random_vec(rng, speed);
+    sc.add(c, b, x, q, v, w);
   };
   auto inside = [&](double margin) {
     Vec3 p;
     do {
-      p = Vec3(test::uniform(rng, -container, container), test::uniform(rng, -container, container),
-               test::uniform(rng, 0.2e-3, height));
+      const double z = test::uniform(rng, 0.2e-3, height),  // sequenced: see test_support.hpp
+          y = test::uniform(rng, -container, container),
+                   x = test::uniform(rng, -container, container);
+      p = Vec3(x, y, z);
     } while (std::hypot(p.x(), p.y()) > container - margin);
     return p;
   };

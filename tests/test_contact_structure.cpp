@@ -65,8 +65,10 @@ Scene mixed_scene(int fibers = 100, int spheres = 200, unsigned seed = 3) {
   auto inside = [&](double margin) {
     Vec3 p;
     do {
-      p = Vec3(test::uniform(rng, -kContainer, kContainer),
-               test::uniform(rng, -kContainer, kContainer), test::uniform(rng, 0.2e-3, kHeight));
+      const double z = test::uniform(rng, 0.2e-3, kHeight),  // sequenced: see test_support.hpp
+          y = test::uniform(rng, -kContainer, kContainer),
+                   x = test::uniform(rng, -kContainer, kContainer);
+      p = Vec3(x, y, z);
     } while (std::hypot(p.x(), p.y()) > kContainer - margin);
     return p;
   };

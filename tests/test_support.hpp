@@ -19,15 +19,19 @@ inline Vec3 random_unit(std::mt19937& rng) {
   std::normal_distribution<double> n(0.0, 1.0);
   Vec3 v;
   do {
-    v = Vec3(n(rng), n(rng), n(rng));
+    // One draw per declarator, last component first (the order GCC gave the old one-expression
+    // form): argument order is unspecified, and a scene must not depend on the compiler.
+    const double z = n(rng), y = n(rng), x = n(rng);
+    v = Vec3(x, y, z);
   } while (v.norm() < 1e-3);
   return v.normalized();
 }
 
 /// Random vector with components uniform in [-scale, scale).
 inline Vec3 random_vec(std::mt19937& rng, double scale) {
-  return Vec3(uniform(rng, -scale, scale), uniform(rng, -scale, scale),
-              uniform(rng, -scale, scale));
+  const double z = uniform(rng, -scale, scale), y = uniform(rng, -scale, scale),
+               x = uniform(rng, -scale, scale);  // sequenced: see random_unit
+  return Vec3(x, y, z);
 }
 
 /// Random rotation vector with |phi| uniform in [0, max_angle).
