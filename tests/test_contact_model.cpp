@@ -92,8 +92,10 @@ TEST(ContactModel, BodyBodyContactsBalanceForceAndMoment) {
   // to zero and so do their moments about the origin, x_i x F_i + T_i.
   std::mt19937 rng(7);
   std::string toml = kMaterials;
-  for (int i = 0; i < 6; ++i)
-    toml += sphere(test::random_vec(rng, 2e-3), test::uniform(rng, 0.8e-3, 1.5e-3));
+  for (int i = 0; i < 6; ++i) {
+    const double radius = test::uniform(rng, 0.8e-3, 1.5e-3);  // sequenced: test_support.hpp
+    toml += sphere(test::random_vec(rng, 2e-3), radius);
+  }
   for (int f = 0; f < 5; ++f) {
     const Vec3 c = test::random_vec(rng, 2e-3);
     const Vec3 d = 2.5e-3 * test::random_unit(rng);

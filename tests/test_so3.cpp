@@ -112,7 +112,10 @@ TEST(So3, RotationFromZMapsZOntoAxis) {
     EXPECT_NEAR(q.norm(), 1.0, 1e-15) << axis.transpose();
     EXPECT_LT((q * Vec3::UnitZ() - axis.normalized()).norm(), 1e-14) << axis.transpose();
   };
-  for (int i = 0; i < 200; ++i) check(test::uniform(rng, 0.01, 10.0) * test::random_unit(rng));
+  for (int i = 0; i < 200; ++i) {
+    const Vec3 axis = test::random_unit(rng);  // sequenced: see test_support.hpp
+    check(test::uniform(rng, 0.01, 10.0) * axis);
+  }
   check(Vec3::UnitZ());
   check(-Vec3::UnitZ());
   check(-3.0 * Vec3::UnitZ());

@@ -36,7 +36,8 @@ inline Vec3 random_vec(std::mt19937& rng, double scale) {
 
 /// Random rotation vector with |phi| uniform in [0, max_angle).
 inline Vec3 random_rotation_vector(std::mt19937& rng, double max_angle) {
-  return uniform(rng, 0.0, max_angle) * random_unit(rng);
+  const Vec3 axis = random_unit(rng);  // sequenced: see random_unit
+  return uniform(rng, 0.0, max_angle) * axis;
 }
 
 /// Random rotation (uniform axis, angle uniform in [0, pi)).
