@@ -873,7 +873,10 @@ std::optional<std::size_t> as_index(std::string_view segment) {
 /// code points in U+00A1..U+0499 and near U+3000 and U+FEFF (undefined behaviour; upstream
 /// issues marzer/tomlplusplus#190 and #295). It does so outside strings and comments, and after
 /// a backslash in a multi-line basic string ("""), where such a character is never valid TOML
-/// anyway. Returns the line (from 1) and the problem of the first such character, or nothing.
+/// anyway. Also every control character but tab, line feed and carriage return, which TOML allows
+/// nowhere unescaped: toml++ asserts on a NUL in a table header (found by fuzz_case_parser in a
+/// build with assertions), and a Release build goes on past the assertion. Returns the line (from
+/// 1) and the problem of the first such character, or nothing.
 std::optional<std::pair<int, std::string_view>> bytes_toml_cannot_take(std::string_view text) {
   enum class In { value, comment, basic, literal, multi_basic, multi_literal } in = In::value;
   int line = 1;
@@ -888,6 +891,11 @@ std::optional<std::pair<int, std::string_view>> bytes_toml_cannot_take(std::stri
   };
   for (std::size_t i = start; i < text.size(); ++i) {
     const char c = text[i];
+    const auto byte = static_cast<unsigned char>(c);
+    if ((byte < 0x20 && c != '\t' && c != '\n' && c != '\r') || byte == 0x7f)
+      return std::pair(line,
+                       "a control character (TOML allows only tab, line feed and carriage "
+                       "return unescaped)");
     if (c == '\n') {
       ++line;
       if (in == In::comment || in == In::basic || in == In::literal) in = In::value;

@@ -45,6 +45,8 @@ SolverStats read_stats(const JsonReader& r, const json& j) {
   s.newton_failures = r.integer64(j, "newton_failures", w);
   s.linear_setups = r.integer64(j, "linear_setups", w);
   s.linear_iterations = r.integer64(j, "linear_iterations", w);
+  // (absent from checkpoints written before it was counted)
+  s.linear_failures = j.contains("linear_failures") ? r.integer64(j, "linear_failures", w) : 0;
   s.explicit_substeps = r.integer64(j, "explicit_substeps", w);
   s.stability_limited_steps = r.integer64(j, "stability_limited_steps", w);
   s.quaternion_renormalisations = r.integer64(j, "quaternion_renormalisations", w);

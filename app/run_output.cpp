@@ -39,6 +39,7 @@ nlohmann::json solver_statistics_json(const SolverStats& s) {
           {"newton_failures", s.newton_failures},
           {"linear_setups", s.linear_setups},
           {"linear_iterations", s.linear_iterations},
+          {"linear_failures", s.linear_failures},
           {"explicit_substeps", s.explicit_substeps},
           {"stability_limited_steps", s.stability_limited_steps},
           {"quaternion_renormalisations", s.quaternion_renormalisations},

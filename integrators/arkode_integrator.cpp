@@ -62,6 +62,8 @@ class ArkodeIntegrator final : public SundialsIntegrator {
     s.linear_setups =
         sundials_counter(ARKStepGetNumLinSolvSetups, mem_, "ARKStepGetNumLinSolvSetups");
     s.linear_iterations = sundials_counter(ARKStepGetNumLinIters, mem_, "ARKStepGetNumLinIters");
+    s.linear_failures =
+        sundials_counter(ARKStepGetNumLinConvFails, mem_, "ARKStepGetNumLinConvFails");
     s.stability_limited_steps =
         sundials_counter(ARKStepGetNumExpSteps, mem_, "ARKStepGetNumExpSteps");
     ARKStepGetLastStep(mem_, &s.last_step);

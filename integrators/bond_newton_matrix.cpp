@@ -274,7 +274,7 @@ void BondNewtonMatrix::solve(std::vector<double>& b) const {
     return;
   }
   if (backend_) {
-    if (!backend_->solve(b, solution_, 0.0))
+    if (!backend_->solve(b, solution_, 0.0) && ++linear_failures_)
       throw RecoverableEvaluationError(
           "the bond Newton system did not converge in the linear "
           "solver (" +

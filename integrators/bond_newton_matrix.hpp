@@ -57,6 +57,8 @@ class BondNewtonMatrix {
   void solve(std::vector<double>& b) const;
   /// Krylov iterations of the back-end (0 for the direct solvers).
   std::int64_t linear_iterations() const { return backend_ ? backend_->iterations() : 0; }
+  /// Back-end solves that did not converge.
+  std::int64_t linear_failures() const { return linear_failures_; }
 
   std::int64_t linearisations() const { return linearisations_; }
   std::int64_t factorisations() const { return factorisations_; }
@@ -89,6 +91,7 @@ class BondNewtonMatrix {
   std::unique_ptr<Klu> klu_;  ///< general patterns only
   std::unique_ptr<SparseLinearSolver> backend_;
   mutable std::vector<double> solution_;  ///< the back-end's x
+  mutable std::int64_t linear_failures_ = 0;
   /// Block tridiagonal path: S blocks by body, the factors D'_i (LU) and W_i = L_i D'_{i-1}^-1.
   bool tridiagonal_ = false;
   std::vector<Mat6> s_blocks_;

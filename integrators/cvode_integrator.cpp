@@ -46,6 +46,7 @@ class CvodeIntegrator final : public SundialsIntegrator {
         sundials_counter(CVodeGetNumNonlinSolvConvFails, mem_, "CVodeGetNumNonlinSolvConvFails");
     s.linear_setups = sundials_counter(CVodeGetNumLinSolvSetups, mem_, "CVodeGetNumLinSolvSetups");
     s.linear_iterations = sundials_counter(CVodeGetNumLinIters, mem_, "CVodeGetNumLinIters");
+    s.linear_failures = sundials_counter(CVodeGetNumLinConvFails, mem_, "CVodeGetNumLinConvFails");
     CVodeGetLastStep(mem_, &s.last_step);
     CVodeGetLastOrder(mem_, &s.current_order);
     s.min_step = min_step_;

@@ -59,6 +59,7 @@ class IdaIntegrator final : public SundialsIntegrator {
     into.newton_failures += from.newton_failures;
     into.linear_setups += from.linear_setups;
     into.linear_iterations += from.linear_iterations;
+    into.linear_failures += from.linear_failures;
   }
   void check(int flag, const char* call) const {
     check_sundials(flag, call, IDAGetReturnFlagName, t_);
@@ -102,6 +103,7 @@ class IdaIntegrator final : public SundialsIntegrator {
         sundials_counter(IDAGetNumNonlinSolvConvFails, mem_, "IDAGetNumNonlinSolvConvFails");
     s.linear_setups = sundials_counter(IDAGetNumLinSolvSetups, mem_, "IDAGetNumLinSolvSetups");
     s.linear_iterations = sundials_counter(IDAGetNumLinIters, mem_, "IDAGetNumLinIters");
+    s.linear_failures = sundials_counter(IDAGetNumLinConvFails, mem_, "IDAGetNumLinConvFails");
     return s;
   }
 

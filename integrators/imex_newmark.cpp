@@ -72,6 +72,7 @@ class ImexNewmarkIntegrator final : public Integrator {
     s.jacobian_evaluations = newton_.linearisations();
     s.linear_setups = newton_.factorisations();
     s.linear_iterations = newton_.linear_iterations();
+    s.linear_failures = newton_.linear_failures();
     s.rhs_evaluations = stats_.rhs_evaluations + newton_.force_evaluations();
     s.current_order = 2;
     return s;

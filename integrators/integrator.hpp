@@ -86,9 +86,10 @@ struct SolverStats {
   std::int64_t rhs_evaluations = 0;
   std::int64_t jacobian_evaluations = 0;
   std::int64_t newton_iterations = 0;
-  std::int64_t newton_failures = 0;  ///< nonlinear convergence failures
-  std::int64_t linear_setups = 0;    ///< matrix factorisations (KLU numeric refactor)
-  std::int64_t linear_iterations = 0;
+  std::int64_t newton_failures = 0;    ///< nonlinear convergence failures
+  std::int64_t linear_setups = 0;      ///< matrix factorisations (KLU numeric refactor)
+  std::int64_t linear_iterations = 0;  ///< Krylov iterations (linear_solver = "petsc")
+  std::int64_t linear_failures = 0;    ///< linear solves that did not converge (petsc)
   std::int64_t explicit_substeps = 0;
   std::int64_t stability_limited_steps = 0;
   /// arkode, ida: renormalisations of the quaternions (each a solver restart)

@@ -32,6 +32,7 @@ SolverStats combine_stats(const SolverStats& earlier, const SolverStats& later) 
   s.newton_failures += earlier.newton_failures;
   s.linear_setups += earlier.linear_setups;
   s.linear_iterations += earlier.linear_iterations;
+  s.linear_failures += earlier.linear_failures;
   s.explicit_substeps += earlier.explicit_substeps;
   s.stability_limited_steps += earlier.stability_limited_steps;
   s.quaternion_renormalisations += earlier.quaternion_renormalisations;

@@ -251,6 +251,18 @@ TEST(CaseHostile, NonAsciiWhereTomlppWouldMisbehaveIsASyntaxError) {
   EXPECT_EQ(set, kFile + ": --set run.duration: expected a number, got a string");
 }
 
+// Control characters are refused wherever they are (a NUL in a table header made toml++ assert).
+TEST(CaseHostile, ControlCharactersAreASyntaxError) {
+  const std::string problem =
+      "a control character (TOML allows only tab, line feed and carriage return unescaped)";
+  EXPECT_EQ(error_of(std::string("[run]\nduration = 1\n[\0\0tegrator]\n", 32)),
+            kFile + ":3: syntax error: " + problem);
+  EXPECT_EQ(error_of("[run]\nduration = 1 # \x01\n"), kFile + ":2: syntax error: " + problem);
+  EXPECT_EQ(error_of("[run]\nduration = 1\n[output]\ndir = \"a\x7f\"\n"),
+            kFile + ":4: syntax error: " + problem);
+  EXPECT_EQ(error_of("[run]\r\nduration = 1\t# tab and CRLF are fine\r\n"), "");
+}
+
 TEST(CaseHostile, NonAsciiInCommentsAndStringsIsFine) {
   const std::string text =
       "# W\xc3\xa4hrend (Pa\xcc\x88htz), \xc2\xb5s \xe3\x80\x80\n[run] # \xc2\xa7\nduration = 1.0 "

@@ -121,6 +121,7 @@ TEST(PetscFailures, ALinearSolverThatCannotConvergeStopsTheRunWithACheckpoint) {
   EXPECT_NE(r.error.find("did not converge in the linear solver"), std::string::npos) << r.error;
   EXPECT_NE(r.error.find("DIVERGED_ITS"), std::string::npos) << r.error;
   EXPECT_EQ(r.checkpoint.reason, "failed");
+  EXPECT_GE(r.stats.linear_failures, 7) << "the first try and six halvings";
 }
 
 TEST(PetscFailures, BadOptionsAreRefusedNamingTheKey) {
