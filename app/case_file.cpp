@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <climits>
 #include <cmath>
@@ -875,8 +876,11 @@ std::optional<std::size_t> as_index(std::string_view segment) {
 /// a backslash in a multi-line basic string ("""), where such a character is never valid TOML
 /// anyway. Also every control character but tab, line feed and carriage return, which TOML allows
 /// nowhere unescaped: toml++ asserts on a NUL in a table header (found by fuzz_case_parser in a
-/// build with assertions), and a Release build goes on past the assertion. Returns the line (from
-/// 1) and the problem of the first such character, or nothing.
+/// build with assertions), and a Release build goes on past the assertion. And a table header
+/// whose key does not start with a key character or a quote (`[`run]`): toml++ 3.3 assumes it
+/// does (TOML_ASSERT_ASSUME in parse_key, undefined behaviour in a Release build; found by
+/// fuzz_case_parser). Returns the line (from 1) and the problem of the first such character, or
+/// nothing.
 std::optional<std::pair<int, std::string_view>> bytes_toml_cannot_take(std::string_view text) {
   enum class In { value, comment, basic, literal, multi_basic, multi_literal } in = In::value;
   int line = 1;
@@ -889,6 +893,13 @@ std::optional<std::pair<int, std::string_view>> bytes_toml_cannot_take(std::stri
     while (i > start && (text[i - 1] == ' ' || text[i - 1] == '\t')) --i;
     return i == start || std::string_view("\n=[,{.").find(text[i - 1]) != std::string_view::npos;
   };
+  // A '[' first on its line and outside an array value opens a table header.
+  int array_depth = 0;
+  bool line_blank = true;
+  const auto key_start = [](char k) {
+    return std::isalnum(static_cast<unsigned char>(k)) || k == '_' || k == '-' || k == '"' ||
+           k == '\'';
+  };
   for (std::size_t i = start; i < text.size(); ++i) {
     const char c = text[i];
     const auto byte = static_cast<unsigned char>(c);
@@ -898,6 +909,7 @@ std::optional<std::pair<int, std::string_view>> bytes_toml_cannot_take(std::stri
                        "return unescaped)");
     if (c == '\n') {
       ++line;
+      line_blank = true;
       if (in == In::comment || in == In::basic || in == In::literal) in = In::value;
       continue;
     }
@@ -905,6 +917,24 @@ std::optional<std::pair<int, std::string_view>> bytes_toml_cannot_take(std::stri
       case In::value:
         if (static_cast<unsigned char>(c) >= 0x80)
           return std::pair(line, "a non-ASCII character outside a string or comment");
+        if (c == '[' && line_blank && array_depth == 0) {
+          std::size_t k = i + 1;
+          if (k < text.size() && text[k] == '[') ++k;
+          while (k < text.size() && (text[k] == ' ' || text[k] == '\t')) ++k;
+          const auto b = k < text.size() ? static_cast<unsigned char>(text[k]) : 0;
+          const bool control = (b < 0x20 && b != '\t' && b != '\n' && b != '\r') || b == 0x7f;
+          if (k < text.size() && text[k] != ']' && !key_start(text[k]) &&
+              !control)  // (a control character is reported as one, below)
+            return std::pair(line,
+                             "a table header that does not start with a key (letters, "
+                             "digits, _ and -, or a quoted key)");
+          i = k - 1;  // the key itself is read on as a value
+          line_blank = false;
+          break;
+        }
+        if (c == '[') ++array_depth;
+        if (c == ']' && array_depth > 0) --array_depth;
+        if (c != ' ' && c != '\t' && c != '\r') line_blank = false;
         if (c == '#') in = In::comment;
         if (c == '"' && token_starts(i))
           in = at(i, "\"\"\"") ? (i += 2, In::multi_basic) : In::basic;

@@ -263,6 +263,21 @@ TEST(CaseHostile, ControlCharactersAreASyntaxError) {
   EXPECT_EQ(error_of("[run]\r\nduration = 1\t# tab and CRLF are fine\r\n"), "");
 }
 
+// toml++ 3.3 assumes that a table header starts with a key character or a quote (undefined
+// behaviour otherwise in a Release build): the reader refuses other headers before it parses.
+TEST(CaseHostile, ATableHeaderWithoutAKeyIsASyntaxError) {
+  const std::string problem =
+      "a table header that does not start with a key (letters, digits, _ and -, or a quoted key)";
+  EXPECT_EQ(error_of("[`run]\nduration = 1\n"), kFile + ":1: syntax error: " + problem);
+  EXPECT_EQ(error_of("[\nrun]\nduration = 1\n"), kFile + ":1: syntax error: " + problem);
+  EXPECT_EQ(error_of("[run]\nduration = 1\n  [[ =fibers]]\n"),
+            kFile + ":3: syntax error: " + problem);
+  // Arrays that open lines of a value are not headers; quoted and spaced headers are fine.
+  const std::string nested = error_of("[run]\nduration = 1\ngravity = [\n  [1.0, 2.0],\n]\n");
+  EXPECT_TRUE(contains(nested, "run.gravity: expected an array of 3 numbers")) << nested;
+  EXPECT_EQ(error_of("[ \"run\" ]\nduration = 1\n[ output ]\ndir = \"a [b]\"\n"), "");
+}
+
 TEST(CaseHostile, NonAsciiInCommentsAndStringsIsFine) {
   const std::string text =
       "# W\xc3\xa4hrend (Pa\xcc\x88htz), \xc2\xb5s \xe3\x80\x80\n[run] # \xc2\xa7\nduration = 1.0 "
