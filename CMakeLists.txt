@@ -60,9 +60,13 @@ if(FIBERDEM_PETSC)
   endif()
 endif()
 message(STATUS "PETSc back-end: ${FIBERDEM_HAVE_PETSC}")
-if(FIBERDEM_FUZZ)  # toml++ header-only, so that its parser is instrumented too (coverage, ASan)
+# Fuzzing: toml++ header-only, so that its parser is instrumented too (coverage, ASan). Its own
+# debug assertions are off, as in the compiled library a Release build links (Debian's, where
+# they and their assumptions are no-ops): the fuzzers test the parser users run, and a report
+# is a memory error or undefined behaviour, not a toml++ precondition.
+if(FIBERDEM_FUZZ)
   set_property(TARGET tomlplusplus::tomlplusplus PROPERTY INTERFACE_COMPILE_OPTIONS
-               -DTOML_HEADER_ONLY=1)
+               -DTOML_HEADER_ONLY=1 "-DTOML_ASSERT(expr)=static_cast<void>(0)")
 endif()
 
 # Layering, enforced by the link graph: model <- contact <- integrators <- app.

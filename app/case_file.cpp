@@ -875,12 +875,12 @@ std::optional<std::size_t> as_index(std::string_view segment) {
 /// issues marzer/tomlplusplus#190 and #295). It does so outside strings and comments, and after
 /// a backslash in a multi-line basic string ("""), where such a character is never valid TOML
 /// anyway. Also every control character but tab, line feed and carriage return, which TOML allows
-/// nowhere unescaped: toml++ asserts on a NUL in a table header (found by fuzz_case_parser in a
-/// build with assertions), and a Release build goes on past the assertion. And a table header
-/// whose key does not start with a key character or a quote (`[`run]`): toml++ 3.3 assumes it
-/// does (TOML_ASSERT_ASSUME in parse_key, undefined behaviour in a Release build; found by
-/// fuzz_case_parser). Returns the line (from 1) and the problem of the first such character, or
-/// nothing.
+/// nowhere unescaped, and a table header whose key does not start with a key character or a
+/// quote (`[`run]`): toml++ 3.3 states as a precondition of parse_key that neither happens
+/// (TOML_ASSERT_ASSUME: an assertion where its assertions are on, an optimiser assumption in a
+/// clang build without them; found by fuzz_case_parser). Debian's compiled library goes on past
+/// them to an error, but the reader does not rely on it. Returns the line (from 1) and the
+/// problem of the first such character, or nothing.
 std::optional<std::pair<int, std::string_view>> bytes_toml_cannot_take(std::string_view text) {
   enum class In { value, comment, basic, literal, multi_basic, multi_literal } in = In::value;
   int line = 1;

@@ -263,8 +263,8 @@ TEST(CaseHostile, ControlCharactersAreASyntaxError) {
   EXPECT_EQ(error_of("[run]\r\nduration = 1\t# tab and CRLF are fine\r\n"), "");
 }
 
-// toml++ 3.3 assumes that a table header starts with a key character or a quote (undefined
-// behaviour otherwise in a Release build): the reader refuses other headers before it parses.
+// toml++ 3.3 takes as a precondition that a table header starts with a key character or a quote
+// (an assertion, or an optimiser assumption): the reader refuses other headers before it parses.
 TEST(CaseHostile, ATableHeaderWithoutAKeyIsASyntaxError) {
   const std::string problem =
       "a table header that does not start with a key (letters, digits, _ and -, or a quoted key)";

@@ -4,6 +4,8 @@
 
 #include <climits>
 #include <cstdlib>
+#include <initializer_list>
+#include <string_view>
 
 #include "integrators/petsc/petsc_backend.hpp"
 
@@ -38,6 +40,7 @@ PetscKspSolver::PetscKspSolver(const LinearSolverOptions& options) {
   try {
     configure(options);
   } catch (const LinearSolverError& e) {
+    release();  // no destructor runs for an object whose constructor throws
     throw LinearSolverError(
         fmt::format("integrator.petsc.options \"{}\": {}", options.options, e.what()));
   }
@@ -94,10 +97,15 @@ PetscErrorCode PetscKspSolver::converged(KSP ksp, PetscInt iteration, PetscReal 
 }
 
 PetscKspSolver::~PetscKspSolver() {
+  release();
+}
+
+void PetscKspSolver::release() {
   if (weights_) VecDestroy(&weights_);
   if (work_) VecDestroy(&work_);
   if (residual_vector_) VecDestroy(&residual_vector_);
   if (default_test_) KSPConvergedDefaultDestroy(default_test_);
+  default_test_ = nullptr;
   if (b_) VecDestroy(&b_);
   if (x_) VecDestroy(&x_);
   if (matrix_) MatDestroy(&matrix_);

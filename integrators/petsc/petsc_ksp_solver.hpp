@@ -43,6 +43,8 @@ class PetscKspSolver final : public SparseLinearSolver {
 
  private:
   void configure(const LinearSolverOptions& options);
+  /// Destroys what exists of the PETSc objects (null handles are skipped).
+  void release();
   /// PETSc's default test (relative tolerance, divergence, iteration limit), then, with weights,
   /// the weighted norm of the true residual against the tolerance.
   static PetscErrorCode converged(KSP ksp, PetscInt iteration, PetscReal norm,
