@@ -213,10 +213,9 @@ TEST_P(CaseVocabulary, EchoHasEveryKeyTheReaderReads) {
   }
 }
 
-// The echo read back as a case gives the same case: nothing is lost or renamed on the way.
-TEST_P(CaseVocabulary, EchoReadBackIsTheSameCase) {
-  const CaseSpec spec = parse_case(text(), kFile);
-  const json echo = case_json(spec);
+/// Writes echo as the "inputs" of a summary-like file, reads that file as a case and expects
+/// the same echo back (the source aside: it names the file read).
+void expect_reads_back(const json& echo, const std::string& what) {
   const auto file = std::filesystem::path(testing::TempDir()) /
                     ("fiberdem_vocabulary_" + std::to_string(getpid()) + ".json");
   std::ofstream(file) << json{{"inputs", echo}, {"metrics", {{"anything", 1}}}}.dump(2);
@@ -225,7 +224,12 @@ TEST_P(CaseVocabulary, EchoReadBackIsTheSameCase) {
   json expected = echo;
   expected.erase("source");
   again.erase("source");
-  EXPECT_EQ(again, expected) << json::diff(expected, again).dump(2);
+  EXPECT_EQ(again, expected) << what << "\n" << json::diff(expected, again).dump(2);
+}
+
+// The echo read back as a case gives the same case: nothing is lost or renamed on the way.
+TEST_P(CaseVocabulary, EchoReadBackIsTheSameCase) {
+  expect_reads_back(case_json(parse_case(text(), kFile)), kFile);
 }
 
 // Each key that a reader accepts is documented in the README's Case files section.
@@ -272,16 +276,7 @@ TEST(CaseVocabularyShipped, EveryShippedCaseReadsBackFromItsEcho) {
     text << in.rdbuf();
     if (text.str().find("[sweep]") != std::string::npos) continue;  // a sweep, not a case
     ++count;
-    const json echo = case_json(read_case_file(entry.path().string()));
-    const auto file = std::filesystem::path(testing::TempDir()) /
-                      ("fiberdem_shipped_" + std::to_string(getpid()) + ".json");
-    std::ofstream(file) << json{{"inputs", echo}}.dump();
-    json again = case_json(read_case_file(file.string()));
-    std::filesystem::remove(file);
-    json expected = echo;
-    expected.erase("source");
-    again.erase("source");
-    EXPECT_EQ(again, expected) << entry.path() << "\n" << json::diff(expected, again).dump(2);
+    expect_reads_back(case_json(read_case_file(entry.path().string())), entry.path());
   }
   EXPECT_GE(count, 5);
 }
