@@ -62,11 +62,16 @@ double residual_norm(const CscMatrix& m, const std::vector<double>& b,
   return (bb - m.dense * xx).norm();
 }
 
+/// The matrix's pattern and values into the solver.
+void load(PetscKspSolver& s, const CscMatrix& m) {
+  s.set_pattern(m.n, m.starts, m.rows);
+  s.setup(m.values);
+}
+
 TEST(PetscKsp, DefaultSolvesAFiberMatrixExactlyInOneIteration) {
   const CscMatrix m = block_tridiagonal(30, 1.05, 1);
   PetscKspSolver s({""});
-  s.set_pattern(m.n, m.starts, m.rows);
-  s.setup(m.values);
+  load(s, m);
   const std::vector<double> b = random_vector(m.n, 2);
   std::vector<double> x(m.n);
   ASSERT_TRUE(s.solve(b, x, 0.0)) << s.last_failure();
@@ -91,11 +96,11 @@ TEST(PetscKsp, AnAbsoluteToleranceBoundsTheTrueResidual) {
   // Jacobi preconditioning: several iterations, stopped by the absolute bound (SUNDIALS' use).
   const CscMatrix m = block_tridiagonal(40, 1.5, 3);
   PetscKspSolver s({"-pc_type jacobi"});
-  s.set_pattern(m.n, m.starts, m.rows);
-  s.setup(m.values);
+  load(s, m);
   const std::vector<double> b = random_vector(m.n, 4);
   std::vector<double> x(m.n);
-  const double bound = 1e-4 * Eigen::Map<const Eigen::VectorXd>(b.data(), 240).norm();
+  const double bound =
+      1e-4 * Eigen::Map<const Eigen::VectorXd>(b.data(), static_cast<Eigen::Index>(m.n)).norm();
   ASSERT_TRUE(s.solve(b, x, bound)) << s.last_failure();
   EXPECT_GT(s.iterations(), 1);
   EXPECT_LE(s.residual_norm(), bound);
@@ -119,8 +124,7 @@ TEST(PetscKsp, CaseOptionsChooseTheMethodAndTheEnvironmentWins) {
 TEST(PetscKsp, NonConvergenceIsAResultWithTheReason) {
   const CscMatrix m = block_tridiagonal(40, 1.0, 5);
   PetscKspSolver s({"-pc_type none -ksp_max_it 2"});
-  s.set_pattern(m.n, m.starts, m.rows);
-  s.setup(m.values);
+  load(s, m);
   const std::vector<double> b = random_vector(m.n, 6);
   std::vector<double> x(m.n);
   EXPECT_FALSE(s.solve(b, x, 0.0));
