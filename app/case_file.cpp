@@ -525,6 +525,9 @@ IntegratorSpec read_integrator(const TableReader& r, double duration) {
   in.atol = read_atol(r);
   in.dt = r.opt_number("dt", kPositive);
   in.safety = r.opt_number("safety", kFraction).value_or(in.safety);
+  in.implicit_bonds =
+      r.opt_choice<std::string_view>("implicit_bonds", {{"auto", "auto"}, {"always", "always"}})
+          .value_or(in.implicit_bonds);
   in.max_step = r.opt_number("max_step", kPositive);
   in.order = r.opt_int("order", kOrder);
   in.contact_fraction = r.opt_number("contact_fraction", kFraction).value_or(in.contact_fraction);

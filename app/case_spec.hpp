@@ -42,9 +42,11 @@ struct IntegratorSpec {
   std::string linear_solver = "klu";
   std::string petsc_options;  ///< [integrator.petsc] options: PETSc's, for linear_solver = "petsc"
   double rtol = 1e-4;
-  AbsoluteTolerances atol;         ///< `atol = x` sets position; `atol = {position = ...}` each
-  std::optional<double> dt;        ///< explicit step, s (default: safety * critical step)
-  double safety = 0.8;             ///< fraction of the critical step for the default explicit dt
+  AbsoluteTolerances atol;   ///< `atol = x` sets position; `atol = {position = ...}` each
+  std::optional<double> dt;  ///< explicit step, s (default: safety * critical step)
+  double safety = 0.8;       ///< fraction of the critical step for the default explicit dt
+  /// imex: "auto" (bonds explicit in steps within safety x their stable step) or "always"
+  std::string implicit_bonds = "auto";
   std::optional<double> max_step;  ///< s
   std::optional<int> order;
   double contact_fraction = 0.02;  ///< contact step <= this * Hertz contact time     ///< BDF max

@@ -23,6 +23,8 @@ IntegratorSettings integrator_settings(const IntegratorSpec& spec) {
   s.atol_angular_velocity = spec.atol.angular_velocity;
   s.dt = spec.dt;
   s.safety = spec.safety;
+  s.implicit_bonds =
+      spec.implicit_bonds == "always" ? ImplicitBonds::always : ImplicitBonds::automatic;
   s.max_step = spec.max_step;
   s.order = spec.order;
   return s;

@@ -59,6 +59,7 @@ json case_json(const CaseSpec& c) {
                 {"petsc", {{"options", c.integrator.petsc_options}}},
                 {"rtol", c.integrator.rtol},
                 {"safety", c.integrator.safety},
+                {"implicit_bonds", c.integrator.implicit_bonds},
                 {"contact_fraction", c.integrator.contact_fraction}};
   // Every key, with null where the value is derived from the system at run time (summary.json
   // "integrator" has the resolved tolerances and the explicit step): the echo alone repeats

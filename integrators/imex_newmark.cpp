@@ -23,18 +23,18 @@ constexpr double step_hysteresis = 0.2;
 constexpr int max_newton_iterations = 8;
 constexpr int max_step_halvings = 6;
 
-/// Angular acceleration I_w^-1 t through the body frame (diagonal inertia); zero for bodies
+/// Angular acceleration I_w^-1 t (inertia: I_w at the body's orientation); zero for bodies
 /// that do not turn, the axis component for planar ones.
-Vec3 angular(const BodyInertia& in, const Mat3& r, const Vec3& t) {
+inline Vec3 angular(const BodyInertia& in, const WorldInertia& inertia, const Vec3& t) {
   if (in.motion == Motion::fixed || in.motion == Motion::along_axis) return Vec3::Zero();
-  Vec3 a = r * (r.transpose() * t).cwiseQuotient(in.moments);
+  Vec3 a = inertia.solve(t);
   if (in.motion == Motion::planar) a = a.dot(in.axis) * in.axis;
   return a;
 }
 
-Vec3 momentum(const BodyInertia& in, const Mat3& r, const Vec3& w) {
+inline Vec3 momentum(const BodyInertia& in, const WorldInertia& inertia, const Vec3& w) {
   if (in.motion == Motion::fixed || in.motion == Motion::along_axis) return Vec3::Zero();
-  return r * in.moments.cwiseProduct(r.transpose() * w);
+  return inertia.times(w);
 }
 
 class ImexNewmarkIntegrator final : public Integrator {
@@ -53,12 +53,17 @@ class ImexNewmarkIntegrator final : public Integrator {
     cap_ = settings.dt ? *settings.dt : settings.max_step.value_or(inf);
     if (!std::isfinite(cap_)) cap_ = 100.0 * system.critical_steps().bond;
     const std::size_t n = system.body_count();
+    inverse_ = inverse_inertia(system.inertia());
     forces_at(t0, state_, bond_, contact_);
     powers_ = LedgerPowers::of(bond_) + LedgerPowers::of(contact_);
-    trial_rotation_.assign(n, Mat3::Identity());
+    trial_inertia_.resize(n);
     dx_.resize(n), dtheta_.resize(n), v_base_.resize(n), l_base_.resize(n), l_.resize(n);
     u_.resize(6 * n), delta_.resize(6 * n);
     length_ = system.length_scale();
+    // Bonds join the explicit part in any step within the explicit method's own stable step
+    // (integrator.safety of the smallest critical step, as `explicit` takes).
+    if (settings.implicit_bonds == ImplicitBonds::automatic)
+      explicit_bond_step_ = settings.safety * system.critical_steps().min();
     newton_floor_ = 1e-12 * length_;
   }
 
@@ -106,7 +111,8 @@ class ImexNewmarkIntegrator final : public Integrator {
   void advance_to(double t_out) override {
     advance_one_step_method(
         t_out, cap_, system_, state_, t_, ledger_, sampler_, stats_,
-        [this] { return accelerations(); }, [this](double h) { step(choose_step(h)); });
+        [this] { return accelerations(); },
+        [this](double h) { step(bonds_explicit(h) ? h : choose_step(h)); });
   }
 
  private:
@@ -133,6 +139,10 @@ class ImexNewmarkIntegrator final : public Integrator {
                  : Vec3((bond_.force[i] + contact_.force[i]) / inertia[i].mass);
     return a;
   }
+
+  /// Whether a step of h takes the bonds explicitly: within the stable step of velocity Verlet
+  /// for the bonds, where the implicit solve would buy nothing (the contacts limit the step).
+  bool bonds_explicit(double h) const { return h <= explicit_bond_step_; }
 
   /// The step to take under `cap`: the factorised one while it is within the hysteresis band.
   double choose_step(double cap) const {
@@ -179,9 +189,9 @@ class ImexNewmarkIntegrator final : public Integrator {
         trial_.w[i] = state_.w[i];
         continue;
       }
-      trial_.q[i] = (quat_exp(dtheta_[i] + ut) * state_.q[i]).normalized();
-      trial_rotation_[i] = trial_.q[i].toRotationMatrix();
-      trial_.w[i] = angular(in, trial_rotation_[i], l_base_[i]) + (2.0 / h) * ut;
+      trial_.q[i] = unit(quat_exp(dtheta_[i] + ut) * state_.q[i]);
+      trial_inertia_[i] = WorldInertia(trial_.q[i], in.moments, inverse_[i]);
+      trial_.w[i] = angular(in, trial_inertia_[i], l_base_[i]) + (2.0 / h) * ut;
     }
   }
 
@@ -194,10 +204,12 @@ class ImexNewmarkIntegrator final : public Integrator {
 #pragma omp parallel for schedule(static) if (n > 512)
     for (std::size_t i = 0; i < n; ++i) {
       const BodyInertia& in = inertia[i];
-      const Mat3 r = state_.q[i].toRotationMatrix();
+      const WorldInertia r(state_.q[i], in.moments, inverse_[i]);
       l_[i] = momentum(in, r, state_.w[i]);
-      const Vec3 ab = in.motion == Motion::fixed ? Vec3::Zero() : Vec3(bond_.force[i] / in.mass);
-      const Vec3 ac = in.motion == Motion::fixed ? Vec3::Zero() : Vec3(contact_.force[i] / in.mass);
+      const Vec3 ab =
+          in.motion == Motion::fixed ? Vec3::Zero() : Vec3(inverse_[i].mass * bond_.force[i]);
+      const Vec3 ac =
+          in.motion == Motion::fixed ? Vec3::Zero() : Vec3(inverse_[i].mass * contact_.force[i]);
       const Vec3 alb = angular(in, r, bond_.torque[i]);
       const Vec3 alc = angular(in, r, contact_.torque[i] - state_.w[i].cross(l_[i]));
       dx_[i] = h * state_.v[i] + 0.5 * h * h * ac + h2 * ab;
@@ -206,6 +218,27 @@ class ImexNewmarkIntegrator final : public Integrator {
       l_base_[i] = l_[i] + 0.5 * h * bond_.torque[i] + h * contact_.torque[i];
       for (int k = 0; k < 3; ++k) u_[6 * i + k] = h2 * ab[k], u_[6 * i + 3 + k] = h2 * alb[k];
       if (in.motion == Motion::fixed) dx_[i].setZero(), dtheta_[i].setZero(), v_base_[i].setZero();
+    }
+    const bool explicit_bonds = bonds_explicit(h);
+    if (explicit_bonds) {
+      // Every force explicit (Newmark beta = 0 throughout: velocity Verlet): the predictor's
+      // corrections u = h^2/4 (F^b_n/m, a^b_n) are the step, and the bond forces at n+1 are
+      // evaluated there, at the predicted velocities, as velocity Verlet takes them.
+      trial_state(h);
+      system_.implicit_forces(t_ + h, trial_, trial_bond_);
+      ++stats_.rhs_evaluations;
+      ++stats_.explicit_bond_steps;
+      std::ptrdiff_t non_finite = -1;
+#pragma omp parallel for schedule(static) reduction(max : non_finite) if (n > 512)
+      for (std::size_t i = 0; i < n; ++i) {
+        if (!trial_bond_.force[i].allFinite() || !trial_bond_.torque[i].allFinite())
+          non_finite = static_cast<std::ptrdiff_t>(i);
+        constrain(inertia[i], trial_bond_.force[i], trial_bond_.torque[i]);
+      }
+      if (non_finite >= 0)
+        throw RecoverableEvaluationError(
+            fmt::format("non-finite bond force on body {}", non_finite));
+      return finish_step(h, true);
     }
     if (need_linearisation_ || h != h_factorised_) {
       if (need_linearisation_ || !linearised_) {
@@ -242,7 +275,7 @@ class ImexNewmarkIntegrator final : public Integrator {
           Vec3 rx = Vec3::Zero(), rt = Vec3::Zero();
           if (in.motion != Motion::fixed) {
             rx = in.mass * ux - h2 * f;
-            rt = momentum(in, trial_rotation_[i], ut) - h2 * t;
+            rt = momentum(in, trial_inertia_[i], ut) - h2 * t;
           }
           constrain(in, rx, rt);
           for (int k = 0; k < 3; ++k) delta_[6 * i + k] = -rx[k], delta_[6 * i + 3 + k] = -rt[k];
@@ -293,8 +326,9 @@ class ImexNewmarkIntegrator final : public Integrator {
       // Relinearise about the predictor (not about a diverged iterate) and try again from it.
       for (std::size_t i = 0; i < n; ++i) {
         const BodyInertia& in = inertia[i];
-        const Mat3 r = state_.q[i].toRotationMatrix();
-        const Vec3 ab = in.motion == Motion::fixed ? Vec3::Zero() : Vec3(bond_.force[i] / in.mass);
+        const WorldInertia r(state_.q[i], in.moments, inverse_[i]);
+        const Vec3 ab =
+            in.motion == Motion::fixed ? Vec3::Zero() : Vec3(inverse_[i].mass * bond_.force[i]);
         const Vec3 alb = angular(in, r, bond_.torque[i]);
         for (int k = 0; k < 3; ++k) u_[6 * i + k] = h2 * ab[k], u_[6 * i + 3 + k] = h2 * alb[k];
       }
@@ -307,20 +341,31 @@ class ImexNewmarkIntegrator final : public Integrator {
     }
     if (!converged) return false;
     fresh_ = false;
-    // Accepted implicit part: bond forces at n+1 from the corrections (Newmark-consistent),
-    // then the explicit contacts at the new positions and predicted velocities.
     trial_state(h);
+    return finish_step(h, false);
+  }
+
+  /// Closes a step whose implicit part is in trial_ (positions, and velocities before the
+  /// contact kick) and trial_bond_ (the bond forces evaluated there; explicit_bonds: the step's
+  /// bond forces at n+1, else replaced by the Newmark-consistent ones from the corrections):
+  /// the contacts at the new positions and predicted velocities, the velocity update, accept.
+  bool finish_step(double h, bool explicit_bonds) {
+    const auto& inertia = system_.inertia();
+    const std::size_t n = state_.size();
+    const double h2 = 0.25 * h * h;
+    if (!explicit_bonds) {
 #pragma omp parallel for schedule(static) if (n > 512)
-    for (std::size_t i = 0; i < n; ++i) {
-      const BodyInertia& in = inertia[i];
-      if (in.motion == Motion::fixed) {
-        trial_bond_.force[i].setZero(), trial_bond_.torque[i].setZero();
-        continue;
+      for (std::size_t i = 0; i < n; ++i) {
+        const BodyInertia& in = inertia[i];
+        if (in.motion == Motion::fixed) {
+          trial_bond_.force[i].setZero(), trial_bond_.torque[i].setZero();
+          continue;
+        }
+        const Vec3 ux(u_[6 * i], u_[6 * i + 1], u_[6 * i + 2]);
+        const Vec3 ut(u_[6 * i + 3], u_[6 * i + 4], u_[6 * i + 5]);
+        trial_bond_.force[i] = in.mass * ux / h2;
+        trial_bond_.torque[i] = momentum(in, trial_inertia_[i], ut) / h2;
       }
-      const Vec3 ux(u_[6 * i], u_[6 * i + 1], u_[6 * i + 2]);
-      const Vec3 ut(u_[6 * i + 3], u_[6 * i + 4], u_[6 * i + 5]);
-      trial_bond_.force[i] = in.mass * ux / h2;
-      trial_bond_.torque[i] = momentum(in, trial_rotation_[i], ut) / h2;
     }
     trial_contact_.reset(n);
     if (system_.has_explicit_forces()) system_.explicit_forces(t_ + h, trial_, trial_contact_);
@@ -333,12 +378,20 @@ class ImexNewmarkIntegrator final : public Integrator {
       if (!trial_contact_.force[i].allFinite() || !trial_contact_.torque[i].allFinite())
         non_finite = static_cast<std::ptrdiff_t>(i);
       if (in.motion == Motion::fixed) continue;
-      trial_.v[i] += 0.5 * h * (trial_contact_.force[i] - contact_.force[i]) / in.mass;
+      // trial_.v holds the bond kick of the corrections, (2/h) u = h/2 F^b/m with the predicted
+      // F^b_n where the bonds are explicit: that one is replaced by the evaluated F^b_{n+1}.
+      Vec3 df = trial_contact_.force[i] - contact_.force[i];
+      if (explicit_bonds) df += trial_bond_.force[i] - bond_.force[i];
+      trial_.v[i] += (0.5 * h * inverse_[i].mass) * df;
       if (in.motion == Motion::along_axis) continue;
-      const Vec3 ut(u_[6 * i + 3], u_[6 * i + 4], u_[6 * i + 5]);
-      const Mat3& r = trial_rotation_[i];
-      const Vec3 l = l_base_[i] + 0.5 * h * (trial_contact_.torque[i] - contact_.torque[i]) +
-                     (2.0 / h) * momentum(in, r, ut);
+      const WorldInertia& r = trial_inertia_[i];
+      Vec3 l = l_base_[i] + 0.5 * h * (trial_contact_.torque[i] - contact_.torque[i]);
+      if (explicit_bonds) {
+        l += 0.5 * h * trial_bond_.torque[i];
+      } else {
+        const Vec3 ut(u_[6 * i + 3], u_[6 * i + 4], u_[6 * i + 5]);
+        l += (2.0 / h) * momentum(in, r, ut);
+      }
       trial_.w[i] = angular(in, r, l);
     }
     if (non_finite >= 0)
@@ -371,7 +424,8 @@ class ImexNewmarkIntegrator final : public Integrator {
   StepSampler sampler_;  ///< the last step's start and the output sample
   Forces bond_, contact_, trial_bond_, trial_contact_;
   std::vector<Vec3> dx_, dtheta_, v_base_, l_base_, l_;
-  std::vector<Mat3> trial_rotation_;  ///< rotation matrices of trial_.q
+  std::vector<WorldInertia> trial_inertia_;  ///< I_w at trial_.q
+  std::vector<InverseInertia> inverse_;      ///< of system_.inertia()
   std::vector<double> u_, delta_;
   double cap_ = inf;
   double h_factorised_ = 0.0;
@@ -379,6 +433,8 @@ class ImexNewmarkIntegrator final : public Integrator {
   double rate_ = 1.0;    ///< estimated convergence rate of the Newton iteration
   double length_ = 1.0;  ///< m, system length scale (weights rotations in the Newton test)
   double newton_floor_ = 0.0;
+  /// s: steps up to this take the bonds explicitly (0: never, integrator.implicit_bonds)
+  double explicit_bond_step_ = 0.0;
   EnergyLedger ledger_;
   LedgerPowers powers_;  ///< at state_
   SolverStats stats_;

@@ -25,6 +25,15 @@
 /// step_hysteresis. Then contacts are evaluated once at the new state and close the velocity
 /// update, as in velocity Verlet. Without bonds the scheme is velocity Verlet exactly.
 ///
+/// Where the step is short enough for the bonds to be stable explicitly (at most
+/// integrator.safety x MechanicalSystem::critical_steps().min(), the step `explicit` takes; with
+/// integrator.implicit_bonds = auto, the default), the bonds join the explicit part: beta = 0
+/// for every force, which is velocity Verlet, with the bond forces at n+1 evaluated once at the
+/// new state and the predicted velocities (no Newton iteration, no matrix). Soft fibers in a
+/// colliding bed, whose step the contacts limit far below the bonds' stable step, then cost what
+/// `explicit` costs; stiff fibers take the implicit step. Each step chooses for itself; both
+/// kinds are second order and share the state (x, q, v, L) and the forces at n.
+///
 /// Step: min(integrator.max_step or integrator.dt, explicit_step_limit()); without contacts the
 /// default cap is 100 explicit bond steps. A step whose Newton iteration does not converge
 /// (after a fresh linearisation) is halved and retried, up to 6 times, before the run fails.

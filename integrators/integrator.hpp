@@ -55,6 +55,11 @@ struct Tolerances {
   double angular_velocity = 0.0;  ///< rad/s
 };
 
+/// imex: where the bonds are implicit. automatic: in steps longer than `safety` of the bonds'
+/// stable explicit step (where contacts limit the step below it, the bonds join the explicit
+/// part: velocity Verlet, no solve); always: in every step.
+enum class ImplicitBonds { automatic, always };
+
 struct IntegratorSettings {
   std::string method = "imex";  ///< a name in integrator_registry.hpp
   /// klu (built into each method), or a registered back-end (integrators/sparse_linear_solver.hpp):
@@ -72,6 +77,7 @@ struct IntegratorSettings {
   double safety = 0.8;             ///< explicit: fraction of the smallest critical step
   std::optional<double> max_step;  ///< implicit: largest step, s (imex: default 100 bond
                                    ///< critical steps where no contact limits the step)
+  ImplicitBonds implicit_bonds = ImplicitBonds::automatic;
   std::optional<int>
       order;  ///< cvode/ida: max BDF order (default 2); arkode: method order (default 3)
 };
@@ -91,6 +97,7 @@ struct SolverStats {
   std::int64_t linear_iterations = 0;  ///< Krylov iterations (linear_solver = "petsc")
   std::int64_t linear_failures = 0;    ///< linear solves that did not converge (petsc)
   std::int64_t explicit_substeps = 0;
+  std::int64_t explicit_bond_steps = 0;  ///< imex: steps that took the bonds explicitly
   std::int64_t stability_limited_steps = 0;
   /// arkode, ida: renormalisations of the quaternions (each a solver restart)
   std::int64_t quaternion_renormalisations = 0;

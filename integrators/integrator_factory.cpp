@@ -34,6 +34,7 @@ SolverStats combine_stats(const SolverStats& earlier, const SolverStats& later) 
   s.linear_iterations += earlier.linear_iterations;
   s.linear_failures += earlier.linear_failures;
   s.explicit_substeps += earlier.explicit_substeps;
+  s.explicit_bond_steps += earlier.explicit_bond_steps;
   s.stability_limited_steps += earlier.stability_limited_steps;
   s.quaternion_renormalisations += earlier.quaternion_renormalisations;
   if (earlier.min_step > 0.0)

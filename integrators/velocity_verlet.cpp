@@ -32,6 +32,8 @@ VelocityVerletIntegrator::VelocityVerletIntegrator(MechanicalSystem& system, con
   evaluate(t_, state_, forces_);
   momentum_half_.resize(state_.size());
   velocity_half_.resize(state_.size());
+  world_inertia_.resize(state_.size());
+  inverse_ = inverse_inertia(system.inertia());
 }
 
 void VelocityVerletIntegrator::evaluate(double t, const State& s, Forces& out) {
@@ -49,9 +51,8 @@ void VelocityVerletIntegrator::evaluate(double t, const State& s, Forces& out) {
 
 namespace {
 
-/// I_w^-1 l through the body frame, where the inertia is diagonal: no world tensor, no solve.
-Vec3 angular_velocity(const Mat3& r, const Vec3& moments, const Vec3& l) {
-  return r * (r.transpose() * l).cwiseQuotient(moments);
+bool turns(const BodyInertia& in) {
+  return in.motion != Motion::fixed && in.motion != Motion::along_axis;
 }
 
 }  // namespace
@@ -63,37 +64,38 @@ void VelocityVerletIntegrator::step(double h) {
   // result whatever the thread count.
 #pragma omp parallel for schedule(static) if (n > 512)
   for (std::ptrdiff_t i = 0; i < n; ++i) {
-    const double m = inertia[i].mass;
-    const Vec3 v_half = state_.v[i] + 0.5 * h * forces_.force[i] / m;
-    const Vec3& moments = inertia[i].moments;
-    const Mat3 r = state_.q[i].toRotationMatrix();
-    momentum_half_[i] =
-        r * moments.cwiseProduct(r.transpose() * state_.w[i]) + 0.5 * h * forces_.torque[i];
+    const InverseInertia& inverse = inverse_[i];
+    const Vec3 a = inverse.mass * forces_.force[i];
+    const Vec3 v_half = state_.v[i] + 0.5 * h * a;
     trial_.x[i] = state_.x[i] + h * v_half;
     // predicted end-of-step velocities for the velocity-dependent forces
-    trial_.v[i] = v_half + 0.5 * h * forces_.force[i] / m;
+    trial_.v[i] = v_half + 0.5 * h * a;
     velocity_half_[i] = v_half;  // kept for the second kick
-    if (inertia[i].motion == Motion::fixed || inertia[i].motion == Motion::along_axis) {
+    if (!turns(inertia[i])) {
       trial_.q[i] = state_.q[i];
       trial_.w[i] = state_.w[i];
       continue;
     }
+    const Vec3& moments = inertia[i].moments;
+    const WorldInertia start(state_.q[i], moments, inverse);
+    const Vec3 l_half = start.times(state_.w[i]) + 0.5 * h * forces_.torque[i];
+    momentum_half_[i] = l_half;
     // The drift needs w at mid-step, I_w(q_mid)^-1 L_half: w from I_w(q_n) alone makes the
-    // orientation first order for any body with unequal moments. One predictor step for q_mid.
-    Vec3 w_half = angular_velocity(r, moments, momentum_half_[i]);
-    const Quat q_mid = (quat_exp(0.5 * h * w_half) * state_.q[i]).normalized();
-    w_half = angular_velocity(q_mid.toRotationMatrix(), moments, momentum_half_[i]);
-    trial_.q[i] = (quat_exp(h * w_half) * state_.q[i]).normalized();
-    trial_.w[i] = angular_velocity(trial_.q[i].toRotationMatrix(), moments,
-                                   momentum_half_[i] + 0.5 * h * forces_.torque[i]);
+    // orientation first order for any body with unequal moments. One predictor step for q_mid
+    // (a product of unit quaternions, unit to round-off: only its rotation is used).
+    Vec3 w_half = start.solve(l_half);
+    const Quat q_mid = quat_exp(0.5 * h * w_half) * state_.q[i];
+    w_half = WorldInertia(q_mid, moments, inverse).solve(l_half);
+    trial_.q[i] = unit(quat_exp(h * w_half) * state_.q[i]);
+    world_inertia_[i] = WorldInertia(trial_.q[i], moments, inverse);
+    trial_.w[i] = world_inertia_[i].solve(l_half + 0.5 * h * forces_.torque[i]);
   }
   evaluate(t_ + h, trial_, new_forces_);
 #pragma omp parallel for schedule(static) if (n > 512)
   for (std::ptrdiff_t i = 0; i < n; ++i) {
-    trial_.v[i] = velocity_half_[i] + 0.5 * h * new_forces_.force[i] / inertia[i].mass;
-    if (inertia[i].motion == Motion::fixed || inertia[i].motion == Motion::along_axis) continue;
-    trial_.w[i] = angular_velocity(trial_.q[i].toRotationMatrix(), inertia[i].moments,
-                                   momentum_half_[i] + 0.5 * h * new_forces_.torque[i]);
+    trial_.v[i] = velocity_half_[i] + 0.5 * h * inverse_[i].mass * new_forces_.force[i];
+    if (!turns(inertia[i])) continue;
+    trial_.w[i] = world_inertia_[i].solve(momentum_half_[i] + 0.5 * h * new_forces_.torque[i]);
   }
   ledger_.add_step(h, LedgerPowers::of(forces_), LedgerPowers::of(new_forces_));
   std::swap(state_, trial_);

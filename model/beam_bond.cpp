@@ -12,17 +12,29 @@ struct Kinematics {
   Vec3 theta;         // relative rotation vector, bond frame
 };
 
+bool identity_frames(const BondEndGeometry& ga, const BondEndGeometry& gb) {
+  const Eigen::Vector4d one(0.0, 0.0, 0.0, 1.0);  // Eigen's coefficient order: x, y, z, w
+  return ga.frame.coeffs() == one && gb.frame.coeffs() == one;
+}
+
 Kinematics kinematics(const BondEndGeometry& ga, const BondEndGeometry& gb, const BondEndPose& a,
                       const BondEndPose& b) {
   Kinematics k;
-  k.ra = a.q.normalized().toRotationMatrix();
-  k.rb = b.q.normalized().toRotationMatrix();
-  k.fa = k.ra * ga.frame.toRotationMatrix();
-  k.fb = k.rb * gb.frame.toRotationMatrix();
+  const Quat qa = unit(a.q), qb = unit(b.q);
+  // The bond frames as quaternions, and the relative rotation A^T B as their product: no
+  // rotation matrix converted back to a quaternion.
+  // Fibers' bonds have identity frames: the bond frames are the body frames.
+  const bool identity = identity_frames(ga, gb);
+  const Quat frame_a = identity ? qa : Quat(qa * ga.frame);
+  const Quat frame_b = identity ? qb : Quat(qb * gb.frame);
+  k.ra = qa.toRotationMatrix();
+  k.rb = qb.toRotationMatrix();
+  k.fa = identity ? k.ra : frame_a.toRotationMatrix();
+  k.fb = identity ? k.rb : frame_b.toRotationMatrix();
   k.rho_a = k.ra * ga.anchor;
   k.rho_b = k.rb * gb.anchor;
   k.d = (b.x + k.rho_b) - (a.x + k.rho_a);
-  k.theta = quat_log(Quat(k.fa.transpose() * k.fb));
+  k.theta = quat_log_unit(frame_a.conjugate() * frame_b);
   return k;
 }
 
@@ -62,7 +74,7 @@ BondEvaluation BeamBond::evaluate(const BondEndPose& a, const BondEndPose& b) co
 
   // Bending and twist: dU/dphi_b = B Jr^-T(theta) K theta, and the torque on a is opposite.
   const Vec3 m(k_.bending * k.theta.x(), k_.bending * k.theta.y(), k_.twist * k.theta.z());
-  const Vec3 tau_b = -(k.fb * (right_jacobian_inverse(k.theta).transpose() * m));
+  const Vec3 tau_b = -(k.fb * right_jacobian_inverse_transpose_times(k.theta, m));
   e.torque_b += tau_b;
   e.torque_a -= tau_b;
 

@@ -10,30 +10,47 @@ Quat quat_exp_large(const Vec3& phi) {
   return Quat(std::cos(0.5 * angle), v.x(), v.y(), v.z());
 }
 
-Vec3 quat_log(const Quat& q_in) {
-  Quat q = q_in.normalized();
+Vec3 quat_log_large(const Quat& q_in) {
+  Quat q = q_in;
   if (q.w() < 0.0) q.coeffs() = -q.coeffs();  // q and -q are the same rotation
-  const Vec3 v = q.vec();
-  const double s = v.norm();
-  if (s < 1e-6) {
-    // angle = 2 atan(s / w) = (2 / w) s (1 - s^2 / (3 w^2)) + O(s^5)
-    const double w = q.w();
-    return v * (2.0 / w) * (1.0 - s * s / (3.0 * w * w));
-  }
-  const double angle = 2.0 * std::atan2(s, q.w());
-  return v * (angle / s);
+  const double s = q.vec().norm();
+  return q.vec() * (2.0 * std::atan2(s, q.w()) / s);
 }
 
-Mat3 right_jacobian_inverse(const Vec3& theta) {
-  const double t = theta.norm();
-  const Mat3 k = skew(theta);
-  double c;  // coefficient of skew(theta)^2
-  if (t < 1e-4) {
-    c = 1.0 / 12.0 + t * t / 720.0;
-  } else {
-    c = 1.0 / (t * t) - (1.0 + std::cos(t)) / (2.0 * t * std::sin(t));
+Vec3 quat_log(const Quat& q) {
+  return quat_log_unit(unit(q));
+}
+
+namespace {
+
+/// c(t) = 1 / t^2 - (1 + cos t) / (2 t sin t) = (1 - (t/2) cot(t/2)) / t^2, the coefficient of
+/// [theta]x^2 in Jr^-1, from t^2. Below t = 0.3 (bending angles in every bed) by its Taylor
+/// series (Bernoulli numbers) to t^12, exact to round-off (next term below 2e-20): no sin, cos
+/// or square root.
+double jr_inverse_coefficient(double t2) {
+  if (t2 < 0.09) {
+    static constexpr double a[] = {
+        1.0 / 12.0,       1.0 / 720.0,           1.0 / 30240.0,         1.0 / 1209600.0,
+        1.0 / 47900160.0, 5.284190138687493e-10, 1.3382536530684679e-11};
+    double c = 0.0;
+    for (int k = 6; k >= 0; --k) c = c * t2 + a[k];
+    return c;
   }
+  const double t = std::sqrt(t2);
+  return 1.0 / t2 - (1.0 + std::cos(t)) / (2.0 * t * std::sin(t));
+}
+
+}  // namespace
+
+Mat3 right_jacobian_inverse(const Vec3& theta) {
+  const Mat3 k = skew(theta);
+  const double c = jr_inverse_coefficient(theta.squaredNorm());  // coefficient of skew(theta)^2
   return Mat3::Identity() + 0.5 * k + c * k * k;
+}
+
+Vec3 right_jacobian_inverse_transpose_times(const Vec3& theta, const Vec3& m) {
+  const Vec3 txm = theta.cross(m);
+  return m - 0.5 * txm + jr_inverse_coefficient(theta.squaredNorm()) * theta.cross(txm);
 }
 
 Mat3 right_jacobian_inverse_transpose_derivative(const Vec3& theta, const Vec3& m) {
@@ -41,12 +58,8 @@ Mat3 right_jacobian_inverse_transpose_derivative(const Vec3& theta, const Vec3& 
   // c(t) as in right_jacobian_inverse, and e = c'(t) / t. The closed form of e cancels (terms
   // ~ 2 / t^4 against e ~ 1/360) and is 2e-12 off at t = 0.3; below that a Taylor series in t^2
   // (c = (1 - (t/2) cot(t/2)) / t^2, Bernoulli numbers), truncated at 1e-15 relative.
-  double c, e;
-  if (t < 1e-4) {
-    c = 1.0 / 12.0 + t2 / 720.0;
-  } else {
-    c = 1.0 / t2 - (1.0 + std::cos(t)) / (2.0 * t * std::sin(t));
-  }
+  const double c = jr_inverse_coefficient(t2);
+  double e;
   if (t < 0.3) {
     // e = sum_k 2 k a_k t^(2k - 2) for c = sum_k a_k t^(2k), k = 1 ... 6
     static constexpr double series[] = {1.0 / 360.0,          1.0 / 7560.0,

@@ -21,6 +21,13 @@ inline Mat3 skew(const Vec3& a) {
   return s;
 }
 
+/// Unit quaternion q / |q|, with one division (Eigen's normalized() divides each coefficient).
+inline Quat unit(const Quat& q) {
+  Quat u;
+  u.coeffs() = q.coeffs() * (1.0 / q.coeffs().norm());
+  return u;
+}
+
 /// quat_exp for |phi| >= 1e-2 (sin and cos).
 Quat quat_exp_large(const Vec3& phi);
 
@@ -37,12 +44,33 @@ inline Quat quat_exp(const Vec3& phi) {
   return Quat(c, k * phi.x(), k * phi.y(), k * phi.z());
 }
 
-/// Logarithm: unit quaternion -> rotation vector, |theta| <= pi (the short way round).
+/// Logarithm: quaternion (normalised first) -> rotation vector, |theta| <= pi (the short way
+/// round).
 Vec3 quat_log(const Quat& q);
+
+/// quat_log of a unit quaternion for |sin(theta/2)| >= 1e-2 (atan2).
+Vec3 quat_log_large(const Quat& q);
+
+/// quat_log of a quaternion already of unit norm to round-off (a product of unit quaternions).
+/// Below |theta| = 0.02 rad (every bond's relative rotation in a bed) by the series of
+/// 2 asin(s) / s in s^2 = |q.vec()|^2 to s^8, exact to round-off (the next term is below 1e-21):
+/// no square root, atan2 or division, inline.
+inline Vec3 quat_log_unit(const Quat& q) {
+  const double s2 = q.vec().squaredNorm();
+  if (s2 >= 1e-4) return quat_log_large(q);
+  const double k =
+      2.0 *
+      (1.0 + s2 * (1.0 / 6.0 + s2 * (3.0 / 40.0 + s2 * (5.0 / 112.0 + s2 * (35.0 / 1152.0)))));
+  return (q.w() < 0.0 ? -k : k) * q.vec();  // q and -q are the same rotation
+}
 
 /// Inverse of the right Jacobian of SO(3): log(exp(theta) exp(eps)) = theta + Jr^-1(theta) eps
 /// to first order in eps. Finite for |theta| < 2 pi.
 Mat3 right_jacobian_inverse(const Vec3& theta);
+
+/// Jr^-1(theta)^T m = m - 1/2 theta x m + c(|theta|) theta x (theta x m), without forming the
+/// matrix (the bending torque of every bond evaluation).
+Vec3 right_jacobian_inverse_transpose_times(const Vec3& theta, const Vec3& m);
 
 /// d/dtheta of Jr^-1(theta)^T m at fixed m (the change of the bending-torque map with theta).
 /// Jr^-T m = m - 1/2 theta x m + c(t) theta x (theta x m), t = |theta|, so the derivative is

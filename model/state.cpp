@@ -2,6 +2,16 @@
 
 namespace fiberdem {
 
+std::vector<InverseInertia> inverse_inertia(const std::vector<BodyInertia>& inertia) {
+  auto reciprocal = [](double x) { return x > 0.0 ? 1.0 / x : 0.0; };
+  std::vector<InverseInertia> out(inertia.size());
+  for (std::size_t i = 0; i < inertia.size(); ++i) {
+    out[i].mass = reciprocal(inertia[i].mass);
+    out[i].moments = inertia[i].moments.unaryExpr(reciprocal);
+  }
+  return out;
+}
+
 double kinetic_energy(const State& s, const std::vector<BodyInertia>& inertia) {
   double e = 0.0;
   for (std::size_t i = 0; i < s.size(); ++i) {

@@ -64,6 +64,51 @@ inline Mat3 world_inertia(const Quat& q, const Vec3& moments) {
   return r * moments.asDiagonal() * r.transpose();
 }
 
+/// Reciprocals of a body's mass and principal moments (0 where the inertia is 0): the
+/// integrators multiply by them every step, where a division would cost several times more.
+struct InverseInertia {
+  double mass = 0.0;            ///< 1/kg
+  Vec3 moments = Vec3::Zero();  ///< 1/(kg m^2), body axes
+};
+std::vector<InverseInertia> inverse_inertia(const std::vector<BodyInertia>& inertia);
+
+/// The body's world inertia tensor I_w = R diag(moments) R^T at one orientation, applied to
+/// vectors: I_w w and I_w^-1 l, for the integrators' inner loops. A body symmetric about its z
+/// axis (moments x == y: fiber elements, spheres) needs only that axis e = R e_z:
+/// I_w w = I_t w + (I_a - I_t) (e.w) e, and the same with the reciprocals for I_w^-1 (a third
+/// of the work of the rotation matrix and two products); other bodies use the matrix.
+class WorldInertia {
+ public:
+  WorldInertia() = default;
+  WorldInertia(const Quat& q, const Vec3& moments, const InverseInertia& inverse)
+      : moments_(moments), inverse_(inverse.moments), symmetric_(moments.x() == moments.y()) {
+    if (symmetric_) {
+      axis_ = Vec3(2.0 * (q.x() * q.z() + q.w() * q.y()), 2.0 * (q.y() * q.z() - q.w() * q.x()),
+                   1.0 - 2.0 * (q.x() * q.x() + q.y() * q.y()));
+    } else {
+      rotation_ = q.toRotationMatrix();
+    }
+  }
+  /// I_w w
+  Vec3 times(const Vec3& w) const {
+    if (symmetric_)
+      return moments_.x() * w + ((moments_.z() - moments_.x()) * axis_.dot(w)) * axis_;
+    return rotation_ * moments_.cwiseProduct(rotation_.transpose() * w);
+  }
+  /// I_w^-1 l (zero components where a moment is zero)
+  Vec3 solve(const Vec3& l) const {
+    if (symmetric_)
+      return inverse_.x() * l + ((inverse_.z() - inverse_.x()) * axis_.dot(l)) * axis_;
+    return rotation_ * inverse_.cwiseProduct(rotation_.transpose() * l);
+  }
+
+ private:
+  Vec3 moments_ = Vec3::Zero(), inverse_ = Vec3::Zero();
+  bool symmetric_ = true;
+  Vec3 axis_ = Vec3::UnitZ();
+  Mat3 rotation_ = Mat3::Identity();
+};
+
 /// Kinetic energy (J) of all bodies.
 double kinetic_energy(const State& s, const std::vector<BodyInertia>& inertia);
 

@@ -86,10 +86,11 @@ int kind(std::size_t unknown) {
 
 /// Compares two value arrays of the pattern: |a - ref| <= rtol |ref| + floor m, m the largest
 /// |ref| of the same (row kind, column kind), so each kind of entry has its own floor. Returns
-/// the number of entries compared above their floor.
+/// the number of entries compared above their floor. `uncertainty`, where given, adds to each
+/// entry's floor.
 int expect_values_near(const BlockJacobian& jac, const std::vector<double>& got,
                        const std::vector<double>& ref, double rtol, double floor,
-                       const std::string& what) {
+                       const std::string& what, const std::vector<double>* uncertainty = nullptr) {
   const auto& colptr = jac.column_pointers();
   const auto& rows = jac.row_indices();
   double largest[4][4] = {};
@@ -101,7 +102,8 @@ int expect_values_near(const BlockJacobian& jac, const std::vector<double>& got,
   int bad = 0, above = 0;
   for (BlockJacobian::Index j = 0; j < jac.size(); ++j)
     for (auto k = colptr[j]; k < colptr[j + 1]; ++k) {
-      const double f = floor * largest[kind(rows[k])][kind(j)];
+      const double f =
+          floor * largest[kind(rows[k])][kind(j)] + (uncertainty ? (*uncertainty)[k] : 0.0);
       above += rtol * std::abs(ref[k]) > f;
       if (!(std::abs(got[k] - ref[k]) <= rtol * std::abs(ref[k]) + f) && ++bad <= 8)
         ADD_FAILURE() << what << " (" << rows[k] << ", " << j << "): analytic " << got[k]
@@ -115,12 +117,13 @@ int expect_values_near(const BlockJacobian& jac, const std::vector<double>& got,
 /// f(y + h e) := (rhs(y + h e) - rhs(y - h e)) / 2 and f0 = 0 that is the central difference
 /// with fill()'s colouring and increments. The increments are 1e-5 max(|y_j|, scale of kind).
 std::vector<double> central_oracle(const BlockJacobian& jac, RigidBodyOde& ode, double t,
-                                   const std::vector<double>& y, const double kind_scale[4]) {
+                                   const std::vector<double>& y, const double kind_scale[4],
+                                   double factor = 1.0) {
   const std::size_t n = y.size();
   const double sqrt_eps = std::sqrt(std::numeric_limits<double>::epsilon());
   std::vector<double> typical(n), zero(n, 0.0), ym(n), fm(n), values(jac.nonzeros());
   for (std::size_t j = 0; j < n; ++j)
-    typical[j] = 1e-5 / sqrt_eps * std::max(std::abs(y[j]), kind_scale[kind(j)]);
+    typical[j] = factor * 1e-5 / sqrt_eps * std::max(std::abs(y[j]), kind_scale[kind(j)]);
   jac.fill(
       [&](const double* yp, double* fp) {
         for (std::size_t j = 0; j < n; ++j) ym[j] = y[j] - (yp[j] - y[j]);
@@ -153,8 +156,21 @@ void check_against_oracles(DemSystem& sys, const State& s, const std::string& wh
   for (std::size_t i = 0; i < s.size(); ++i)
     max_v = std::max(max_v, s.v[i].norm()), max_w = std::max(max_w, s.w[i].norm());
   const double kind_scale[4] = {sys.length_scale(), 1.0, max_v, max_w};
+  // Each oracle's own uncertainty: the same differences at twice the increments (round-off
+  // noise halved, truncation error doubled or quadrupled) differ from it by about its error;
+  // twice that widens each entry's floor. Where a fiber spins fast and is bent hard, the
+  // round-off noise eps |terms of f| / increment reaches 1e-6 of some entries (central) and
+  // 1e-3 (forward, at the integrators' increments).
+  const auto spread = [](const std::vector<double>& a, const std::vector<double>& b) {
+    std::vector<double> out(a.size());
+    for (std::size_t k = 0; k < a.size(); ++k) out[k] = 2.0 * std::abs(a[k] - b[k]);
+    return out;
+  };
   const std::vector<double> central = central_oracle(jac, ode, t, y, kind_scale);
-  const int above = expect_values_near(jac, values, central, 1e-6, 1e-9, what + " vs central");
+  const std::vector<double> central_spread =
+      spread(central, central_oracle(jac, ode, t, y, kind_scale, 2.0));
+  const int above =
+      expect_values_near(jac, values, central, 1e-6, 1e-9, what + " vs central", &central_spread);
   EXPECT_GT(above, jac.nonzeros() / 4) << what;
 
   IntegratorSettings settings;
@@ -162,10 +178,15 @@ void check_against_oracles(DemSystem& sys, const State& s, const std::string& wh
       tolerance_vector(sys.body_count(), resolve_tolerances(settings, sys));
   std::vector<double> typical(n);
   for (std::size_t i = 0; i < n; ++i) typical[i] = kind(i) == 1 ? 1.0 : atol[i] / settings.rtol;
-  std::vector<double> forward(jac.nonzeros());
+  std::vector<double> forward(jac.nonzeros()), forward2(jac.nonzeros());
+  std::vector<double> typical2(typical);
+  for (double& x : typical2) x *= 2.0;
   jac.fill([&](const double* yy, double* ff) { ode.rhs(t, yy, ff, false); }, y.data(), f0.data(),
            typical, forward.data());
-  expect_values_near(jac, values, forward, 1e-4, 1e-6, what + " vs forward");
+  jac.fill([&](const double* yy, double* ff) { ode.rhs(t, yy, ff, false); }, y.data(), f0.data(),
+           typical2, forward2.data());
+  const std::vector<double> forward_spread = spread(forward, forward2);
+  expect_values_near(jac, values, forward, 1e-4, 1e-6, what + " vs forward", &forward_spread);
   std::printf("%s: %d of %lld entries above the floor\n", what.c_str(), above,
               static_cast<long long>(jac.nonzeros()));
 }

@@ -189,10 +189,13 @@ IntegratorSettings explicit_settings(double dt) {
   return s;
 }
 
-IntegratorSettings imex_settings(double dt) {
+/// imex with the bonds implicit in every step (the Newmark scheme itself), or as a run
+/// chooses by default (automatic: explicit within the bonds' stable step).
+IntegratorSettings imex_settings(double dt, ImplicitBonds bonds = ImplicitBonds::always) {
   IntegratorSettings s;
   s.method = "imex";
   s.dt = dt;
+  s.implicit_bonds = bonds;
   return s;
 }
 
@@ -279,6 +282,40 @@ TEST(IntegratorConvergence, ImexIsSecondOrderAtAnyStiffness) {
     EXPECT_GE(order, 1.9) << c.problem.name;
     EXPECT_LE(order, 2.3) << c.problem.name;
     EXPECT_LT(fine, 2e-3) << c.problem.name;
+  }
+}
+
+// imex with implicit_bonds = automatic: within the bonds' stable explicit step every force is
+// explicit, and the step is velocity Verlet's (on these translational problems, the explicit
+// method's states to round-off); above it the bonds are implicit in every step, as with
+// `always`.
+TEST(IntegratorConvergence, ImexTakesBondsExplicitlyWithinTheirStableStep) {
+  for (auto make : {+[] { return oscillator(0.1); }, +[] { return stiff_chain(); }}) {
+    const Problem p = make();
+    const double limit = 0.8 * p.system->critical_steps().min();
+    const double dt = 0.5 * limit;
+    auto imex =
+        make_integrator(imex_settings(dt, ImplicitBonds::automatic), *p.system, p.initial, 0.0);
+    auto expl = make_integrator(explicit_settings(dt), *p.system, p.initial, 0.0);
+    const double t_end = 400 * dt;
+    imex->advance_to(t_end);
+    expl->advance_to(t_end);
+    EXPECT_EQ(imex->stats().explicit_bond_steps, imex->stats().steps) << p.name;
+    EXPECT_EQ(imex->stats().newton_iterations, 0) << p.name;
+    EXPECT_EQ(imex->stats().steps, expl->stats().steps) << p.name;
+    for (std::size_t i = 0; i < p.initial.size(); ++i) {
+      EXPECT_LT((imex->state().x[i] - expl->state().x[i]).norm(), 1e-12) << p.name;
+      EXPECT_LT((imex->state().v[i] - expl->state().v[i]).norm(), 1e-12 / dt) << p.name;
+    }
+    // Above the limit: implicit in every step, the same run as `always`.
+    auto automatic = make_integrator(imex_settings(4.0 * limit, ImplicitBonds::automatic),
+                                     *p.system, p.initial, 0.0);
+    auto always = make_integrator(imex_settings(4.0 * limit), *p.system, p.initial, 0.0);
+    automatic->advance_to(100 * limit);
+    always->advance_to(100 * limit);
+    EXPECT_EQ(automatic->stats().explicit_bond_steps, 0) << p.name;
+    for (std::size_t i = 0; i < p.initial.size(); ++i)
+      EXPECT_EQ(automatic->state().x[i], always->state().x[i]) << p.name;
   }
 }
 

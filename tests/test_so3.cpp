@@ -41,18 +41,35 @@ TEST(So3, LogInvertsExp) {
 
 TEST(So3, LogInvertsExpForTinyAndThresholdAngles) {
   std::mt19937 rng(13);
-  // 1e-10: deep in the Taylor branch; 1e-6 and neighbours: the branch switches of exp and log.
-  for (const double angle : {1e-300, 1e-10, 3e-7, 1e-6 * (1.0 - 1e-9), 1e-6 * (1.0 + 1e-9), 2e-6}) {
+  // 1e-10: deep in the series branches; 1e-2 and neighbours: exp's switch; 2 asin(0.01) and
+  // neighbours: log's (|q.vec()| = 0.01).
+  const double log_switch = 2.0 * std::asin(0.01);
+  for (const double angle : {1e-300, 1e-10, 3e-7, 2e-6, 1e-2 * (1.0 - 1e-9), 1e-2 * (1.0 + 1e-9),
+                             log_switch * (1.0 - 1e-9), log_switch * (1.0 + 1e-9), 0.1}) {
     for (int i = 0; i < 20; ++i) {
       const Vec3 phi = angle * test::random_unit(rng);
       const Quat q = quat_exp(phi);
       EXPECT_NEAR(q.norm(), 1.0, 1e-15);
       EXPECT_LT((quat_log(q) - phi).norm(), 1e-12 * angle) << angle;
-      // The vector part is phi / 2 to relative O(angle^2).
-      EXPECT_LT((2.0 * q.vec() - phi).norm(), 1e-12 * angle) << angle;
+      // The vector part is phi / 2 to relative angle^2 / 24.
+      EXPECT_LT((2.0 * q.vec() - phi).norm(), (1e-12 + angle * angle / 20.0) * angle) << angle;
     }
   }
   EXPECT_EQ(quat_log(Quat::Identity()), Vec3::Zero());
+}
+
+// quat_log_unit (unit inputs, the bond kinematics) is quat_log on both sides of its series
+// switch, for q and -q.
+TEST(So3, LogOfUnitQuaternionIsLog) {
+  std::mt19937 rng(15);
+  for (const double angle : {1e-8, 1e-3, 0.01999, 0.02001, 0.3, 2.0, 3.1}) {
+    for (int i = 0; i < 20; ++i) {
+      const Quat q = quat_exp(angle * test::random_unit(rng));
+      EXPECT_LT((quat_log_unit(q) - quat_log(q)).norm(), 2e-16 * (1.0 + 10.0 * angle)) << angle;
+      const Quat minus(-q.coeffs());
+      EXPECT_LT((quat_log_unit(minus) - quat_log(q)).norm(), 2e-16 * (1.0 + 10.0 * angle));
+    }
+  }
 }
 
 TEST(So3, LogOfUnnormalisedQuaternion) {
@@ -78,9 +95,21 @@ TEST(So3, RightJacobianInverseMatchesFiniteDifferences) {
     }
   };
   for (int i = 0; i < 100; ++i) check(test::random_rotation_vector(rng, kPi - 0.05));
-  // Series branch (|theta| < 1e-4) and around the switch.
-  for (const double angle : {0.0, 1e-8, 5e-5, 1e-4 * (1 - 1e-9), 1e-4 * (1 + 1e-9), 1e-3})
+  // Series branch (|theta| < 0.3) and around the switch.
+  for (const double angle : {0.0, 1e-8, 5e-5, 1e-3, 0.1, 0.3 * (1 - 1e-9), 0.3 * (1 + 1e-9), 0.5})
     check(angle * test::random_unit(rng));
+}
+
+// Jr^-T m without the matrix is the matrix's product.
+TEST(So3, RightJacobianInverseTransposeTimes) {
+  std::mt19937 rng(16);
+  for (const double angle : {0.0, 1e-6, 0.05, 0.2999, 0.3001, 1.0, 3.0}) {
+    const Vec3 theta = angle * test::random_unit(rng), m = test::random_vec(rng, 2.0);
+    const Vec3 expected = right_jacobian_inverse(theta).transpose() * m;
+    EXPECT_LT((right_jacobian_inverse_transpose_times(theta, m) - expected).norm(),
+              1e-15 * (1.0 + expected.norm()))
+        << angle;
+  }
 }
 
 TEST(So3, RightJacobianInverseClosedFormValues) {
@@ -89,13 +118,16 @@ TEST(So3, RightJacobianInverseClosedFormValues) {
   EXPECT_LT((right_jacobian_inverse(Vec3::Zero()) - Mat3::Identity()).norm(), 1e-16);
   const Vec3 theta(0.7, -1.1, 0.4);
   EXPECT_LT((right_jacobian_inverse(theta) * theta - theta).norm(), 1e-14);
-  // Coefficient of K^2 on either side of the switch at |theta| = 1e-4: 1/12 + t^2/720.
+  // Coefficient of K^2 on either side of the switch at |theta| = 0.3 against the closed form
+  // 1/t^2 - (1 + cos t) / (2 t sin t) (whose cancellation there is ~1e-15).
   const Vec3 axis = Vec3(1, 2, 3).normalized();
-  for (const double t_switch : {0.99999e-4, 1.00001e-4}) {
+  for (const double t_switch : {1e-3, 0.29999, 0.30001}) {
     const Vec3 th = t_switch * axis;
     const Mat3 k2 = skew(th) * skew(th);
     const Mat3 rest = right_jacobian_inverse(th) - Mat3::Identity() - 0.5 * skew(th);
-    EXPECT_NEAR(rest.norm() / k2.norm(), 1.0 / 12.0, 1e-6) << t_switch;
+    const double closed = 1.0 / (t_switch * t_switch) -
+                          (1.0 + std::cos(t_switch)) / (2.0 * t_switch * std::sin(t_switch));
+    EXPECT_NEAR(rest.norm() / k2.norm(), closed, 1e-14 / (t_switch * t_switch)) << t_switch;
   }
   // Jr^-1 is the inverse of Jr(theta) = I - (1 - cos t)/t^2 K + (t - sin t)/t^3 K^2.
   const double t = theta.norm();

@@ -55,8 +55,11 @@ SimulationResult run(const std::string& method, const std::string& linear_solver
                      const std::string& options = "",
                      const std::string& text = test::kFallingFibers) {
   register_petsc_linear_solver();
+  // imex solves for the bonds in every step (its soft-bond steps on these beds would otherwise
+  // be explicit, with no linear solve to test).
   std::vector<std::string> overrides = {"integrator.method=" + method,
-                                        "integrator.linear_solver=" + linear_solver};
+                                        "integrator.linear_solver=" + linear_solver,
+                                        "integrator.implicit_bonds=\"always\""};
   if (!options.empty()) overrides.push_back("integrator.petsc.options=\"" + options + "\"");
   const CaseSpec spec = parse_case(text, "case.toml", overrides);
   BuiltModel model = build_model(spec);
