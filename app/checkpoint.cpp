@@ -50,6 +50,8 @@ SolverStats read_stats(const JsonReader& r, const json& j) {
   s.explicit_substeps = r.integer64(j, "explicit_substeps", w);
   s.explicit_bond_steps =
       j.contains("explicit_bond_steps") ? r.integer64(j, "explicit_bond_steps", w) : 0;
+  s.newton_run_iterations =
+      j.contains("newton_run_iterations") ? r.integer64(j, "newton_run_iterations", w) : 0;
   s.stability_limited_steps = r.integer64(j, "stability_limited_steps", w);
   s.quaternion_renormalisations = r.integer64(j, "quaternion_renormalisations", w);
   s.last_step = r.number(j, "last_step", w);

@@ -42,6 +42,7 @@ nlohmann::json solver_statistics_json(const SolverStats& s) {
           {"linear_failures", s.linear_failures},
           {"explicit_substeps", s.explicit_substeps},
           {"explicit_bond_steps", s.explicit_bond_steps},
+          {"newton_run_iterations", s.newton_run_iterations},
           {"stability_limited_steps", s.stability_limited_steps},
           {"quaternion_renormalisations", s.quaternion_renormalisations},
           {"last_step", s.last_step},

@@ -97,12 +97,13 @@ const CollidingBedRow* explicit_row(const std::vector<CollidingBedRow>& rows, do
 void print_row(const CollidingBedRow& r) {
   const SolverStats& s = r.stats;
   fmt::print(
-      "  {:<9} {:>3} {:>7.0e} {:>8.3f} {:>9.3f} {:>9.3f} {:>8} {:>6} {:>8} {:>6} {:>8} {:>7} "
-      "{:>7} {:>7} {:>10.4e} {:>9.2e} {:>9.2e}{}\n",
+      "  {:<9} {:>3} {:>7.0e} {:>8.3f} {:>9.3f} {:>9.3f} {:>8} {:>6} {:>8} {:>6} {:>8} {:>8} "
+      "{:>8} {:>7} {:>7} {:>7} {:>10.4e} {:>9.2e} {:>9.2e}{}\n",
       r.method, r.threads, r.bond_modulus, r.wall_time, r.wall_per_ms(), r.cpu_per_ms(), s.steps,
       s.failed_steps, s.rhs_evaluations, s.jacobian_evaluations, s.newton_iterations,
-      s.newton_failures, s.linear_setups, r.active_contacts, r.kinetic_energy, r.energy_balance,
-      r.energy_balance_initial, r.failed ? "  FAILED: " + r.error : "");
+      s.newton_run_iterations, s.explicit_bond_steps, s.newton_failures, s.linear_setups,
+      r.active_contacts, r.kinetic_energy, r.energy_balance, r.energy_balance_initial,
+      r.failed ? "  FAILED: " + r.error : "");
   std::fflush(stdout);
 }
 
@@ -521,15 +522,15 @@ int print_colliding_bed(const CollidingBedOptions& options_in) {
       poisson, restitution, friction, 1e3 * options.duration, method_list, thread_list,
       omp_get_num_procs(), load_average());
   fmt::print(
-      "  {:<9} {:>3} {:>7} {:>8} {:>9} {:>9} {:>8} {:>6} {:>8} {:>6} {:>8} {:>7} {:>7} {:>7} "
-      "{:>10} {:>9} {:>9}\n",
+      "  {:<9} {:>3} {:>7} {:>8} {:>9} {:>9} {:>8} {:>6} {:>8} {:>6} {:>8} {:>8} {:>8} {:>7} "
+      "{:>7} {:>7} {:>10} {:>9} {:>9}\n",
       "method", "thr", "E_b", "wall", "wall/ms", "cpu/ms", "steps", "errf", "RHS", "Jac", "Newton",
-      "NewtF", "linset", "active", "KE end", "balance", "balance");
+      "fiber", "explicit", "NewtF", "linset", "active", "KE end", "balance", "balance");
   fmt::print(
-      "  {:<9} {:>3} {:>7} {:>8} {:>9} {:>9} {:>8} {:>6} {:>8} {:>6} {:>8} {:>7} {:>7} {:>7} "
-      "{:>10} {:>9} {:>9}\n",
-      "", "", "[Pa]", "[s]", "[s/ms]", "[s/ms]", "", "", "", "", "iter", "", "", "cont.", "[J]",
-      "/E_s", "/E_0");
+      "  {:<9} {:>3} {:>7} {:>8} {:>9} {:>9} {:>8} {:>6} {:>8} {:>6} {:>8} {:>8} {:>8} {:>7} "
+      "{:>7} {:>7} {:>10} {:>9} {:>9}\n",
+      "", "", "[Pa]", "[s]", "[s/ms]", "[s/ms]", "", "", "", "", "iter", "iter", "bonds", "", "",
+      "cont.", "[J]", "/E_s", "/E_0");
   const CollidingBedRuns runs = run_colliding_bed(options, true);
   const std::vector<CollidingBedRow>& rows = runs.rows;
 
@@ -711,18 +712,20 @@ int print_colliding_bed(const CollidingBedOptions& options_in) {
            "rhs_evaluations,jacobian_evaluations,newton_iterations,newton_failures,linear_"
            "setups,min_step,max_step,explicit_step,active_contacts,list_builds,kinetic_energy,"
            "energy_balance_rel,failed,threads,initial_energy,energy_balance_rel_initial,ke_rel_"
-           "diff_explicit,wall_over_lammps,cpu_over_lammps\n";
+           "diff_explicit,wall_over_lammps,cpu_over_lammps,newton_run_iterations,explicit_bond_"
+           "steps\n";
     for (const CollidingBedRow& r : rows)
       csv << fmt::format(
           "{},{:g},{:.6g},{:.6g},{:.6g},{:.6g},{:.9g},{:.6g},{},{},{},{},{},{},{},{:.6g},{:.6g},"
-          "{:.6g},{},{},{:.9g},{:.6g},{},{},{:.9g},{:.6g},{:.6g},{:.6g},{:.6g}\n",
+          "{:.6g},{},{},{:.9g},{:.6g},{},{},{:.9g},{:.6g},{:.6g},{:.6g},{:.6g},{},{}\n",
           r.method, r.bond_modulus, r.wall_time, r.wall_per_ms(), r.cpu_time, r.cpu_per_ms(),
           r.simulated_time, r.build_time, r.stats.steps, r.stats.failed_steps,
           r.stats.rhs_evaluations, r.stats.jacobian_evaluations, r.stats.newton_iterations,
           r.stats.newton_failures, r.stats.linear_setups, r.stats.min_step, r.stats.max_step,
           r.explicit_step, r.active_contacts, r.list_builds, r.kinetic_energy, r.energy_balance,
           r.failed ? 1 : 0, r.threads, r.initial_energy, r.energy_balance_initial, r.ke_vs_explicit,
-          vs_lammps(r), cpu_vs_lammps(r));
+          vs_lammps(r), cpu_vs_lammps(r), r.stats.newton_run_iterations,
+          r.stats.explicit_bond_steps);
   }
   if (!twin.empty()) {
     std::ofstream csv(dir / "colliding_bed_lammps.csv");

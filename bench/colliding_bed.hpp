@@ -26,7 +26,8 @@
 /// "skipped: <message>" and left out; the others go on.
 ///
 /// Printed: per run (method, threads, E_b) the wall and CPU time per simulated ms, SolverStats
-/// (steps, error-test failures, RHS and Jacobian evaluations, Newton iterations and convergence
+/// (steps, error-test failures, RHS and Jacobian evaluations, Newton iterations (sweeps) and
+/// imex's iterations summed over the fibers, imex's steps with explicit bonds, convergence
 /// failures, linear set-ups), active contacts at the end, the final kinetic energy and the energy
 /// balance |energy.balance| (= |E_now + dissipated - external work - E_0|, the app's column)
 /// relative to the run's energy scale (SimulationResult::energy_scale) and relative to the

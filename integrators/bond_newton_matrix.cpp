@@ -51,6 +51,7 @@ BondNewtonMatrix::BondNewtonMatrix(const MechanicalSystem& system,
       rate_scale_(system.rate_scale()),
       klu_(std::make_unique<Klu>()),
       backend_(std::move(backend)) {
+  runs_ = {{0, bodies_}};
   neighbours_.assign(bodies_, {});
   for (std::size_t i = 0; i < bodies_; ++i) neighbours_[i].push_back(i);
   for (const auto& [a, b] : system.implicit_coupling()) {
@@ -118,6 +119,14 @@ BondNewtonMatrix::BondNewtonMatrix(const MechanicalSystem& system,
     pivots_.resize(bodies_);
     inverses_.resize(bodies_);
     multipliers_.assign(bodies_, Mat6::Zero());
+    // Runs end where a body couples neither way to the one before it.
+    runs_.clear();
+    std::size_t first = 0;
+    for (std::size_t i = 1; i <= bodies_; ++i)
+      if (i == bodies_ || (lower_[i] < 0 && upper_[i] < 0)) {
+        runs_.emplace_back(first, i);
+        first = i;
+      }
     return;
   }
   klu_->symbolic = klu_analyze(static_cast<int>(n), colptr_.data(), rowind_.data(), &klu_->common);
@@ -258,6 +267,23 @@ void BondNewtonMatrix::factorise(const State& s, double c_damping, double c_stif
   if (!klu_->numeric)
     throw std::runtime_error("imex: KLU factorisation of the bond Newton matrix failed (status " +
                              std::to_string(common.status) + ")");
+}
+
+void BondNewtonMatrix::solve_run(std::vector<double>& b, std::size_t first,
+                                 std::size_t last) const {
+  if (!tridiagonal_) {
+    solve(b);
+    return;
+  }
+  using Vec6 = Eigen::Matrix<double, 6, 1>;
+  const auto part = [&](std::size_t i) { return Eigen::Map<Vec6>(b.data() + 6 * i); };
+  for (std::size_t i = first + 1; i < last; ++i)
+    if (lower_[i] >= 0) part(i) -= multipliers_[i] * part(i - 1);
+  for (std::size_t i = last; i-- > first;) {
+    Vec6 y = part(i);
+    if (i + 1 < last && upper_[i + 1] >= 0) y -= s_blocks_[upper_[i + 1]] * part(i + 1);
+    part(i) = inverses_[i] * y;
+  }
 }
 
 void BondNewtonMatrix::solve(std::vector<double>& b) const {

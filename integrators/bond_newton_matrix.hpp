@@ -55,6 +55,13 @@ class BondNewtonMatrix {
   /// throws RecoverableEvaluationError (the step is retried shorter); a back-end failure,
   /// LinearSolverError.
   void solve(std::vector<double>& b) const;
+  /// Runs [first, last) of consecutive bodies that S couples only among themselves, in body
+  /// order and covering every body: S's independent diagonal blocks (one per fiber) where it is
+  /// block tridiagonal, else one run of all bodies.
+  const std::vector<std::pair<std::size_t, std::size_t>>& independent_runs() const { return runs_; }
+  /// Solves the rows of one of independent_runs() in place; b's other entries are neither read
+  /// nor written (a run of all bodies: solve()).
+  void solve_run(std::vector<double>& b, std::size_t first, std::size_t last) const;
   /// Krylov iterations of the back-end (0 for the direct solvers).
   std::int64_t linear_iterations() const { return backend_ ? backend_->iterations() : 0; }
   /// Back-end solves that did not converge.
@@ -94,6 +101,7 @@ class BondNewtonMatrix {
   mutable std::int64_t linear_failures_ = 0;
   /// Block tridiagonal path: S blocks by body, the factors D'_i (LU) and W_i = L_i D'_{i-1}^-1.
   bool tridiagonal_ = false;
+  std::vector<std::pair<std::size_t, std::size_t>> runs_;  ///< independent_runs()
   std::vector<Mat6> s_blocks_;
   std::vector<int> lower_, upper_;  ///< block index of (i, i-1) and (i-1, i), -1: none
   std::vector<Eigen::PartialPivLU<Mat6>> pivots_;

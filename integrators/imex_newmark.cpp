@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <stdexcept>
 
@@ -60,6 +61,17 @@ class ImexNewmarkIntegrator final : public Integrator {
     dx_.resize(n), dtheta_.resize(n), v_base_.resize(n), l_base_.resize(n), l_.resize(n);
     u_.resize(6 * n), delta_.resize(6 * n);
     length_ = system.length_scale();
+    {
+      Forces probe;
+      ForcePowers none;
+      by_run_ = newton_.independent_runs().size() > 1 &&
+                system.implicit_forces_of(t0, initial, 0, 0, probe, none);
+      runs_ = by_run_ ? newton_.independent_runs()
+                      : std::vector<std::pair<std::size_t, std::size_t>>{{0, n}};
+      trial_bond_.reset(n);  // a run's evaluation writes only its own entries
+      run_norm_.assign(runs_.size(), 0.0);
+      run_powers_.assign(runs_.size(), ForcePowers{});
+    }
     // Bonds join the explicit part in any step within the explicit method's own stable step
     // (integrator.safety of the smallest critical step, as `explicit` takes).
     if (settings.implicit_bonds == ImplicitBonds::automatic)
@@ -173,26 +185,103 @@ class ImexNewmarkIntegrator final : public Integrator {
     }
   }
 
-  /// Builds the trial state of corrections u_ (see the header) into trial_.
-  void trial_state(double h) {
-    const auto& inertia = system_.inertia();
+  /// Builds the trial state of corrections u_ (see the header) of body i into trial_. The
+  /// Newton iterates' orientations are unit to round-off (exp of a small rotation times a unit
+  /// quaternion); the accepted one is normalised.
+  void trial_body(double h, std::size_t i, bool normalise = false) {
+    const BodyInertia& in = system_.inertia()[i];
+    const Vec3 ux(u_[6 * i], u_[6 * i + 1], u_[6 * i + 2]);
+    const Vec3 ut(u_[6 * i + 3], u_[6 * i + 4], u_[6 * i + 5]);
+    trial_.x[i] = state_.x[i] + dx_[i] + ux;
+    trial_.v[i] = v_base_[i] + (2.0 / h) * ux;
+    if (in.motion == Motion::fixed || in.motion == Motion::along_axis) {
+      trial_.q[i] = state_.q[i];
+      trial_.w[i] = state_.w[i];
+      return;
+    }
+    trial_.q[i] = quat_exp(dtheta_[i] + ut) * state_.q[i];
+    if (normalise) trial_.q[i] = unit(trial_.q[i]);
+    trial_inertia_[i] = WorldInertia(trial_.q[i], in.moments, inverse_[i]);
+    trial_.w[i] = angular(in, trial_inertia_[i], l_base_[i]) + (2.0 / h) * ut;
+  }
+  void trial_state(double h, bool normalise = false) {
     const std::size_t n = state_.size();
 #pragma omp parallel for schedule(static) if (n > 512)
-    for (std::size_t i = 0; i < n; ++i) {
-      const BodyInertia& in = inertia[i];
-      const Vec3 ux(u_[6 * i], u_[6 * i + 1], u_[6 * i + 2]);
-      const Vec3 ut(u_[6 * i + 3], u_[6 * i + 4], u_[6 * i + 5]);
-      trial_.x[i] = state_.x[i] + dx_[i] + ux;
-      trial_.v[i] = v_base_[i] + (2.0 / h) * ux;
-      if (in.motion == Motion::fixed || in.motion == Motion::along_axis) {
-        trial_.q[i] = state_.q[i];
-        trial_.w[i] = state_.w[i];
-        continue;
-      }
-      trial_.q[i] = unit(quat_exp(dtheta_[i] + ut) * state_.q[i]);
-      trial_inertia_[i] = WorldInertia(trial_.q[i], in.moments, inverse_[i]);
-      trial_.w[i] = angular(in, trial_inertia_[i], l_base_[i]) + (2.0 / h) * ut;
+    for (std::size_t i = 0; i < n; ++i) trial_body(h, i, normalise);
+  }
+
+  /// The residual of body i at trial_ with the bond forces trial_bond_ (projected here), as
+  /// -(M u - h^2/4 F^b) in delta_; returns the body's largest correction, or -1 where its force
+  /// is not finite.
+  double residual(double h2, std::size_t i) {
+    const BodyInertia& in = system_.inertia()[i];
+    Vec3 f = trial_bond_.force[i], t = trial_bond_.torque[i];
+    if (!f.allFinite() || !t.allFinite()) return -1.0;
+    constrain(in, f, t);
+    trial_bond_.force[i] = f, trial_bond_.torque[i] = t;
+    const Vec3 ux(u_[6 * i], u_[6 * i + 1], u_[6 * i + 2]);
+    const Vec3 ut(u_[6 * i + 3], u_[6 * i + 4], u_[6 * i + 5]);
+    Vec3 rx = Vec3::Zero(), rt = Vec3::Zero();
+    if (in.motion != Motion::fixed) {
+      rx = in.mass * ux - h2 * f;
+      rt = momentum(in, trial_inertia_[i], ut) - h2 * t;
     }
+    constrain(in, rx, rt);
+    for (int k = 0; k < 3; ++k) delta_[6 * i + k] = -rx[k], delta_[6 * i + 3 + k] = -rt[k];
+    return std::max(ux.lpNorm<Eigen::Infinity>(), length_ * ut.lpNorm<Eigen::Infinity>());
+  }
+
+  /// Adds the solved correction of body i to u_; returns its weighted size.
+  double correct(std::size_t i) {
+    double norm = 0.0;
+    for (int k = 0; k < 6; ++k) {
+      u_[6 * i + k] += delta_[6 * i + k];
+      norm = std::max(norm, std::abs(delta_[6 * i + k]) * (k < 3 ? 1.0 : length_));
+    }
+    return norm;
+  }
+
+  /// One modified-Newton iteration of run g (runs_): the trial state of its corrections, the
+  /// bond forces there, the residual, the solve and the correction; records the run's
+  /// correction norm, its largest correction and its powers. Returns the first body with a
+  /// non-finite force, or -1 (the run then stays as it was). A run of all bodies (by_run_
+  /// false) runs its loops in parallel; the runs of fibers are each one thread's work.
+  std::ptrdiff_t iterate_run(double h, std::size_t g) {
+    const auto [first, last] = runs_[g];
+    const double h2 = 0.25 * h * h;
+    double largest = 0.0, norm = 0.0;
+    std::ptrdiff_t non_finite = -1;
+    if (by_run_) {
+      for (std::size_t i = first; i < last; ++i) trial_body(h, i);
+      system_.implicit_forces_of(t_ + h, trial_, first, last, trial_bond_, run_powers_[g]);
+      for (std::size_t i = first; i < last; ++i) {
+        const double l = residual(h2, i);
+        if (l < 0.0) return static_cast<std::ptrdiff_t>(i);
+        largest = std::max(largest, l);
+      }
+      newton_.solve_run(delta_, first, last);
+      for (std::size_t i = first; i < last; ++i) norm = std::max(norm, correct(i));
+    } else {
+      const auto n = static_cast<std::ptrdiff_t>(last);
+      trial_state(h);
+      system_.implicit_forces(t_ + h, trial_, trial_bond_);
+      run_powers_[g] = {trial_bond_.dissipation_power, trial_bond_.bond_dissipation_power,
+                        trial_bond_.external_power};
+#pragma omp parallel for schedule(static) reduction(max : largest, non_finite) if (n > 512)
+      for (std::ptrdiff_t i = 0; i < n; ++i) {
+        const double l = residual(h2, static_cast<std::size_t>(i));
+        if (l < 0.0) non_finite = std::max(non_finite, i);
+        largest = std::max(largest, l);
+      }
+      if (non_finite >= 0) return non_finite;
+      newton_.solve(delta_);
+#pragma omp parallel for schedule(static) reduction(max : norm) if (n > 512)
+      for (std::ptrdiff_t i = 0; i < n; ++i)
+        norm = std::max(norm, correct(static_cast<std::size_t>(i)));
+    }
+    run_norm_[g] = norm;
+    run_largest_[g] = largest;
+    return -1;
   }
 
   bool try_step(double h) {
@@ -224,7 +313,7 @@ class ImexNewmarkIntegrator final : public Integrator {
       // Every force explicit (Newmark beta = 0 throughout: velocity Verlet): the predictor's
       // corrections u = h^2/4 (F^b_n/m, a^b_n) are the step, and the bond forces at n+1 are
       // evaluated there, at the predicted velocities, as velocity Verlet takes them.
-      trial_state(h);
+      trial_state(h, true);
       system_.implicit_forces(t_ + h, trial_, trial_bond_);
       ++stats_.rhs_evaluations;
       ++stats_.explicit_bond_steps;
@@ -252,67 +341,78 @@ class ImexNewmarkIntegrator final : public Integrator {
       newton_.factorise(state_, 0.5 * h, h2);
       h_factorised_ = h;
     }
-    const double length = length_;
     bool converged = false;
+    const std::size_t runs = runs_.size();
     for (int attempt = 0; attempt < 2 && !converged; ++attempt) {
-      double previous_norm = inf;
+      // Every run iterates until its own correction passes the test; a run that has passed
+      // keeps its corrections and is not evaluated again (contacts are explicit, so the bond
+      // system of one fiber does not couple to any other: each run's iteration is its own).
+      active_.resize(runs);
+      for (std::size_t g = 0; g < runs; ++g) active_[g] = g;
+      run_previous_.assign(runs, inf);
+      run_largest_.assign(runs, 0.0);
       for (int it = 0; it < max_newton_iterations; ++it) {
-        trial_state(h);
-        system_.implicit_forces(t_ + h, trial_, trial_bond_);
         ++stats_.rhs_evaluations;
         ++stats_.newton_iterations;
-        double largest = 0.0;
+        stats_.newton_run_iterations += static_cast<std::int64_t>(active_.size());
+        const auto count = static_cast<std::ptrdiff_t>(active_.size());
         std::ptrdiff_t non_finite = -1;
-#pragma omp parallel for schedule(static) reduction(max : largest, non_finite) if (n > 512)
-        for (std::size_t i = 0; i < n; ++i) {
-          const BodyInertia& in = inertia[i];
-          Vec3 f = trial_bond_.force[i], t = trial_bond_.torque[i];
-          if (!f.allFinite() || !t.allFinite()) non_finite = static_cast<std::ptrdiff_t>(i);
-          constrain(in, f, t);
-          trial_bond_.force[i] = f, trial_bond_.torque[i] = t;
-          const Vec3 ux(u_[6 * i], u_[6 * i + 1], u_[6 * i + 2]);
-          const Vec3 ut(u_[6 * i + 3], u_[6 * i + 4], u_[6 * i + 5]);
-          Vec3 rx = Vec3::Zero(), rt = Vec3::Zero();
-          if (in.motion != Motion::fixed) {
-            rx = in.mass * ux - h2 * f;
-            rt = momentum(in, trial_inertia_[i], ut) - h2 * t;
+        if (count == 1) {
+          // (the run of all bodies: its solve may throw, and no exception may leave a parallel
+          // region, even a serial one)
+          non_finite = iterate_run(h, active_[0]);
+        } else {
+          std::exception_ptr error;
+#pragma omp parallel for schedule(dynamic, 4) reduction(max : non_finite) if (count > 16)
+          for (std::ptrdiff_t k = 0; k < count; ++k) {
+            try {
+              non_finite = std::max(non_finite, iterate_run(h, active_[k]));
+            } catch (...) {
+#pragma omp critical(imex_run_error)
+              if (!error) error = std::current_exception();
+            }
           }
-          constrain(in, rx, rt);
-          for (int k = 0; k < 3; ++k) delta_[6 * i + k] = -rx[k], delta_[6 * i + 3 + k] = -rt[k];
-          largest = std::max(
-              {largest, ux.lpNorm<Eigen::Infinity>(), length * ut.lpNorm<Eigen::Infinity>()});
+          if (error) std::rethrow_exception(error);
         }
         if (non_finite >= 0)
           throw RecoverableEvaluationError(
               fmt::format("non-finite bond force on body {}", non_finite));
-        newton_.solve(delta_);
-        double norm = 0.0;
-#pragma omp parallel for schedule(static) reduction(max : norm) if (n > 512)
-        for (std::size_t i = 0; i < n; ++i)
-          for (int k = 0; k < 6; ++k) {
-            u_[6 * i + k] += delta_[6 * i + k];
-            norm = std::max(norm, std::abs(delta_[6 * i + k]) * (k < 3 ? 1.0 : length));
-          }
+        double largest = 0.0, ratio = 0.0;
+        for (std::size_t g = 0; g < runs; ++g) largest = std::max(largest, run_largest_[g]);
         // Convergence rate of the modified Newton iteration, kept across steps (as CVODE's
         // crate): the error left after a correction is about rate * |correction|.
-        if (it > 0) rate_ = std::max(0.3 * rate_, norm / previous_norm);
-        // Converged: the error left is below rtol of the largest correction (the bond
-        // acceleration to rtol), or below round-off of the positions. The first correction is
-        // taken at its face value: the rate carried over from earlier steps (where the matrix
-        // may have been fresher and the contacts elsewhere) let a first correction ten times
-        // too large pass, and settling beds created energy until they blew up (30 fibers, AR 7,
-        // E_b = 7.9e9 Pa, contact_fraction 0.05: 0.15 J from 2e-4 J at t = 0.14 s). The cost:
-        // two iterations per step instead of one where the bonds are soft (colliding bed,
-        // E_b = 1e7: 0.66 -> 1.15 s per simulated ms; E_b = 1e10 unchanged); a floor of 0.25 on
-        // the carried-over rate was as slow.
+        if (it > 0) {
+          for (const std::size_t g : active_)
+            ratio = std::max(ratio, run_norm_[g] / run_previous_[g]);
+          rate_ = std::max(0.3 * rate_, ratio);
+        }
+        // Converged: the error left is below rtol of the largest correction of all bodies (the
+        // bond acceleration to rtol), or below round-off of the positions. The first correction
+        // is taken at its face value: the rate carried over from earlier steps (where the
+        // matrix may have been fresher and the contacts elsewhere) let a first correction ten
+        // times too large pass, and settling beds created energy until they blew up (30 fibers,
+        // AR 7, E_b = 7.9e9 Pa, contact_fraction 0.05: 0.15 J from 2e-4 J at t = 0.14 s). The
+        // cost: a second iteration of every run that moves; a floor of 0.25 on the
+        // carried-over rate was as slow.
         const double rate = it == 0 ? 1.0 : std::min(1.0, rate_);
-        if (norm * rate <= settings_.rtol * largest + newton_floor_) {
+        const double tolerance = settings_.rtol * largest + newton_floor_;
+        bool diverging = false;
+        std::size_t kept = 0;
+        for (const std::size_t g : active_) {
+          const double norm = run_norm_[g];
+          if (!(norm * rate <= tolerance)) {
+            diverging = diverging || !std::isfinite(norm) || (it > 1 && norm > run_previous_[g]);
+            run_previous_[g] = norm;
+            active_[kept++] = g;
+          }
+        }
+        active_.resize(kept);
+        if (kept == 0) {
           converged = true;
           if (it >= 3) need_linearisation_ = true;  // slow: relinearise before the next step
           break;
         }
-        if (!std::isfinite(norm) || (it > 1 && norm > previous_norm)) break;  // diverging
-        previous_norm = norm;
+        if (diverging) break;
       }
       if (converged) break;
       ++stats_.newton_failures;
@@ -341,7 +441,17 @@ class ImexNewmarkIntegrator final : public Integrator {
     }
     if (!converged) return false;
     fresh_ = false;
-    trial_state(h);
+    // The bond powers of the last evaluation of every run (within the Newton tolerance).
+    ForcePowers powers;
+    for (const ForcePowers& p : run_powers_) {
+      powers.dissipation += p.dissipation;
+      powers.bond_dissipation += p.bond_dissipation;
+      powers.external += p.external;
+    }
+    trial_bond_.dissipation_power = powers.dissipation;
+    trial_bond_.bond_dissipation_power = powers.bond_dissipation;
+    trial_bond_.external_power = powers.external;
+    trial_state(h, true);
     return finish_step(h, false);
   }
 
@@ -433,6 +543,13 @@ class ImexNewmarkIntegrator final : public Integrator {
   double rate_ = 1.0;    ///< estimated convergence rate of the Newton iteration
   double length_ = 1.0;  ///< m, system length scale (weights rotations in the Newton test)
   double newton_floor_ = 0.0;
+  /// Independent runs of bodies for the Newton iteration: the matrix's (one per fiber) where the
+  /// system evaluates a run's forces alone (by_run_), else one run of all bodies.
+  std::vector<std::pair<std::size_t, std::size_t>> runs_;
+  bool by_run_ = false;
+  std::vector<std::size_t> active_;  ///< runs still iterating
+  std::vector<double> run_norm_, run_previous_, run_largest_;
+  std::vector<ForcePowers> run_powers_;
   /// s: steps up to this take the bonds explicitly (0: never, integrator.implicit_bonds)
   double explicit_bond_step_ = 0.0;
   EnergyLedger ledger_;

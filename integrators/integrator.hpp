@@ -92,7 +92,10 @@ struct SolverStats {
   std::int64_t rhs_evaluations = 0;
   std::int64_t jacobian_evaluations = 0;
   std::int64_t newton_iterations = 0;
-  std::int64_t newton_failures = 0;    ///< nonlinear convergence failures
+  std::int64_t newton_failures = 0;  ///< nonlinear convergence failures
+  /// imex: Newton iterations summed over the independent runs of bodies (fibers), each of which
+  /// iterates only until its own correction passes
+  std::int64_t newton_run_iterations = 0;
   std::int64_t linear_setups = 0;      ///< matrix factorisations (KLU numeric refactor)
   std::int64_t linear_iterations = 0;  ///< Krylov iterations (linear_solver = "petsc")
   std::int64_t linear_failures = 0;    ///< linear solves that did not converge (petsc)

@@ -35,6 +35,7 @@ SolverStats combine_stats(const SolverStats& earlier, const SolverStats& later) 
   s.linear_failures += earlier.linear_failures;
   s.explicit_substeps += earlier.explicit_substeps;
   s.explicit_bond_steps += earlier.explicit_bond_steps;
+  s.newton_run_iterations += earlier.newton_run_iterations;
   s.stability_limited_steps += earlier.stability_limited_steps;
   s.quaternion_renormalisations += earlier.quaternion_renormalisations;
   if (earlier.min_step > 0.0)

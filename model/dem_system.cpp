@@ -50,6 +50,48 @@ double DemSystem::gravity_energy(const State& s) const {
   return e;
 }
 
+void DemSystem::add_bond(BondLink link) {
+  const int k = static_cast<int>(bonds_.size());
+  for (const int body : {link.body_a, link.body_b})
+    if (body != BondLink::fixed) {
+      const auto i = static_cast<std::size_t>(body);
+      if (bonds_of_body_.size() <= i) bonds_of_body_.resize(i + 1);
+      bonds_of_body_[i].push_back(k);
+    }
+  bonds_.push_back(std::move(link));
+}
+
+void DemSystem::add_load(const DeadLoad& load) {
+  const auto i = static_cast<std::size_t>(load.body);
+  if (loads_of_body_.size() <= i) loads_of_body_.resize(i + 1);
+  loads_of_body_[i].push_back(static_cast<int>(loads_.size()));
+  loads_.push_back(load);
+}
+
+void DemSystem::add_body_terms(double t, const State& s, std::size_t i, Forces& out,
+                               ForcePowers& powers) const {
+  const Vec3 fg = inertia_[i].mass * gravity_;
+  out.force[i] += fg;
+  powers.external += fg.dot(s.v[i]);
+  if (global_damping_ > 0.0) {
+    const Vec3 fd = -global_damping_ * inertia_[i].mass * s.v[i];
+    const Vec3 td = -global_damping_ * (world_inertia(s.q[i], inertia_[i].moments) * s.w[i]);
+    out.force[i] += fd;
+    out.torque[i] += td;
+    powers.dissipation -= fd.dot(s.v[i]) + td.dot(s.w[i]);
+  }
+  if (i >= loads_of_body_.size()) return;
+  for (const int l : loads_of_body_[i]) {
+    const DeadLoad& load = loads_[static_cast<std::size_t>(l)];
+    const double f = load.factor(t);
+    const Vec3 lever = s.q[i].normalized() * load.anchor;
+    const Vec3 force = f * load.force, moment = f * load.moment;
+    out.force[i] += force;
+    out.torque[i] += lever.cross(force) + moment;
+    powers.external += force.dot(s.v[i] + s.w[i].cross(lever)) + moment.dot(s.w[i]);
+  }
+}
+
 void DemSystem::implicit_forces(double t, const State& s, Forces& out) const {
   const std::size_t n = body_count();
   out.reset(n);
@@ -65,6 +107,7 @@ void DemSystem::implicit_forces(double t, const State& s, Forces& out) const {
     results[k] = link.law.evaluate(end_pose(s, link.body_a, link.fixed_a),
                                    end_pose(s, link.body_b, link.fixed_b));
   }
+  ForcePowers powers;
   for (std::size_t k = 0; k < bonds_.size(); ++k) {
     const BondLink& link = bonds_[k];
     const BondEvaluation& e = evaluated[k];
@@ -76,30 +119,49 @@ void DemSystem::implicit_forces(double t, const State& s, Forces& out) const {
       out.force[link.body_b] += e.force_b;
       out.torque[link.body_b] += e.torque_b;
     }
-    out.dissipation_power += e.dissipation_power;
-    out.bond_dissipation_power += e.dissipation_power;
+    powers.bond_dissipation += e.dissipation_power;
   }
-  for (std::size_t i = 0; i < n; ++i) {
-    const Vec3 fg = inertia_[i].mass * gravity_;
-    out.force[i] += fg;
-    out.external_power += fg.dot(s.v[i]);
-    if (global_damping_ > 0.0) {
-      const Vec3 fd = -global_damping_ * inertia_[i].mass * s.v[i];
-      const Vec3 td = -global_damping_ * (world_inertia(s.q[i], inertia_[i].moments) * s.w[i]);
-      out.force[i] += fd;
-      out.torque[i] += td;
-      out.dissipation_power -= fd.dot(s.v[i]) + td.dot(s.w[i]);
+  powers.dissipation = powers.bond_dissipation;
+  for (std::size_t i = 0; i < n; ++i) add_body_terms(t, s, i, out, powers);
+  out.dissipation_power = powers.dissipation;
+  out.bond_dissipation_power = powers.bond_dissipation;
+  out.external_power = powers.external;
+}
+
+bool DemSystem::implicit_forces_of(double t, const State& s, std::size_t first, std::size_t last,
+                                   Forces& out, ForcePowers& powers) const {
+  // The range's bonds in bond order, so that each body sums them as implicit_forces() does.
+  thread_local std::vector<int> bonds;
+  bonds.clear();
+  for (std::size_t i = first; i < last && i < bonds_of_body_.size(); ++i)
+    for (const int k : bonds_of_body_[i]) {
+      const BondLink& link = bonds_[static_cast<std::size_t>(k)];
+      // once per bond: at its first movable end
+      const int owner = link.body_a == BondLink::fixed   ? link.body_b
+                        : link.body_b == BondLink::fixed ? link.body_a
+                                                         : std::min(link.body_a, link.body_b);
+      if (static_cast<std::size_t>(owner) == i) bonds.push_back(k);
     }
+  std::sort(bonds.begin(), bonds.end());
+  for (std::size_t i = first; i < last; ++i) out.force[i].setZero(), out.torque[i].setZero();
+  powers = {};
+  for (const int k : bonds) {
+    const BondLink& link = bonds_[static_cast<std::size_t>(k)];
+    const BondEvaluation e = link.law.evaluate(end_pose(s, link.body_a, link.fixed_a),
+                                               end_pose(s, link.body_b, link.fixed_b));
+    if (link.body_a != BondLink::fixed) {
+      out.force[link.body_a] += e.force_a;
+      out.torque[link.body_a] += e.torque_a;
+    }
+    if (link.body_b != BondLink::fixed) {
+      out.force[link.body_b] += e.force_b;
+      out.torque[link.body_b] += e.torque_b;
+    }
+    powers.bond_dissipation += e.dissipation_power;
   }
-  for (const DeadLoad& load : loads_) {
-    const auto i = static_cast<std::size_t>(load.body);
-    const double f = load.factor(t);
-    const Vec3 lever = s.q[i].normalized() * load.anchor;
-    const Vec3 force = f * load.force, moment = f * load.moment;
-    out.force[i] += force;
-    out.torque[i] += lever.cross(force) + moment;
-    out.external_power += force.dot(s.v[i] + s.w[i].cross(lever)) + moment.dot(s.w[i]);
-  }
+  powers.dissipation = powers.bond_dissipation;
+  for (std::size_t i = first; i < last; ++i) add_body_terms(t, s, i, out, powers);
+  return true;
 }
 
 bool DemSystem::implicit_linearisation(double t, const State& s,

@@ -74,13 +74,13 @@ class DemSystem final : public MechanicalSystem {
  public:
   /// Adds a body at rest pose (x, q); returns its index.
   int add_body(const BodyInertia& inertia, const Vec3& x, const Quat& q);
-  void add_bond(BondLink link) { bonds_.push_back(std::move(link)); }
+  void add_bond(BondLink link);
   /// Restricts how body i may move (see Motion).
   void set_motion(int body, Motion motion, const Vec3& axis = Vec3::UnitZ()) {
     inertia_.at(body).motion = motion;
     inertia_.at(body).axis = axis.normalized();
   }
-  void add_load(const DeadLoad& load) { loads_.push_back(load); }
+  void add_load(const DeadLoad& load);
   void add_fiber_record(const FiberRecord& f) { fibers_.push_back(f); }
   void set_gravity(const Vec3& g) { gravity_ = g; }
   /// Mass-proportional background damping, 1/s: F = -c m v, T = -c I w.
@@ -112,6 +112,8 @@ class DemSystem final : public MechanicalSystem {
   std::size_t body_count() const override { return inertia_.size(); }
   const std::vector<BodyInertia>& inertia() const override { return inertia_; }
   void implicit_forces(double t, const State& s, Forces& out) const override;
+  bool implicit_forces_of(double t, const State& s, std::size_t first, std::size_t last,
+                          Forces& out, ForcePowers& powers) const override;
   void explicit_forces(double t, const State& s, Forces& out) const override;
   bool has_explicit_forces() const override { return explicit_ != nullptr; }
   void commit_explicit_step(double t, double dt, const State& s) override;
@@ -135,11 +137,16 @@ class DemSystem final : public MechanicalSystem {
 
  private:
   BondEndPose end_pose(const State& s, int body, const BondEndPose& fixed) const;
+  /// Gravity, background damping and the dead loads of body i, added to out; powers likewise.
+  void add_body_terms(double t, const State& s, std::size_t i, Forces& out,
+                      ForcePowers& powers) const;
 
   std::vector<BodyInertia> inertia_;
   State initial_;
   std::vector<BondLink> bonds_;
   std::vector<DeadLoad> loads_;
+  /// Per body, in increasing order: the bonds with it as an end, and its dead loads.
+  std::vector<std::vector<int>> bonds_of_body_, loads_of_body_;
   std::vector<FiberRecord> fibers_;
   Vec3 gravity_ = Vec3::Zero();
   double global_damping_ = 0.0;

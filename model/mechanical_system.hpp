@@ -31,6 +31,11 @@ struct Forces {
   }
 };
 
+/// The powers of Forces (W), for a part of the bodies.
+struct ForcePowers {
+  double dissipation = 0.0, bond_dissipation = 0.0, external = 0.0;
+};
+
 /// Potential energies (J) of a state.
 struct PotentialEnergies {
   double bond = 0.0;     ///< elastic energy stored in bonds
@@ -80,6 +85,18 @@ class MechanicalSystem {
   /// Smooth, stiff forces advanced implicitly (bonds, loads, gravity, background damping).
   /// Must be a pure function of (t, s). `out` is reset by the callee.
   virtual void implicit_forces(double t, const State& s, Forces& out) const = 0;
+
+  /// implicit_forces() of bodies [first, last) alone, for a range that no implicit force couples
+  /// to other bodies (a run of consecutive bodies closed under implicit_coupling(), such as one
+  /// fiber): their entries of out.force and out.torque are overwritten, every other entry and
+  /// out's powers are left as they are, and the range's part of the powers is `powers`. Each
+  /// body's force is the one implicit_forces() gives. false: not offered (the caller then
+  /// evaluates all bodies).
+  virtual bool implicit_forces_of(double /*t*/, const State& /*s*/, std::size_t /*first*/,
+                                  std::size_t /*last*/, Forces& /*out*/,
+                                  ForcePowers& /*powers*/) const {
+    return false;
+  }
 
   /// Forces advanced explicitly (contacts), added to `out` (not reset). May read history that
   /// is only changed by commit_explicit_step().

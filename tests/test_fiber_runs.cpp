@@ -1,0 +1,208 @@
+// The fiber-local structure of imex's implicit solve: DemSystem evaluates one fiber's implicit
+// forces alone (implicit_forces_of), BondNewtonMatrix solves one fiber's rows alone
+// (independent_runs, solve_run), and imex iterates each fiber only until its own correction
+// passes, with the result of iterating the whole system together.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "app/case_file.hpp"
+#include "app/model_builder.hpp"
+#include "falling_fibers.hpp"
+#include "integrators/bond_newton_matrix.hpp"
+#include "integrators/integrator.hpp"
+#include "model/dem_system.hpp"
+#include "model/fiber_builder.hpp"
+#include "test_support.hpp"
+
+namespace fiberdem {
+namespace {
+
+/// Three fibers (one clamped at its start, one single-element, one free) with bond damping,
+/// background damping, gravity and a dead load on the free fiber's tip, bent and moving.
+struct Scene {
+  DemSystem sys;
+  State state;
+};
+
+Scene make_scene() {
+  Scene sc;
+  FiberMaterial m;
+  m.density = 1000.0;
+  m.bond_modulus = 1e7;
+  m.bond_damping = 0.2;
+  FiberGeometry clamped;
+  clamped.end = Vec3(0.02, 0.0, 0.1);
+  clamped.radius = 0.004;
+  clamped.elements = 6;
+  clamped.clamp = FiberClamp::start;
+  add_fiber(sc.sys, clamped, m);
+  FiberGeometry single;
+  single.start = Vec3(0.1, 0.0, 0.0);
+  single.end = Vec3(0.1, 0.02, 0.0);
+  single.radius = 0.004;
+  single.elements = 1;
+  add_fiber(sc.sys, single, m);
+  FiberGeometry free;
+  free.start = Vec3(-0.1, 0.0, 0.0);
+  free.end = Vec3(-0.1, 0.08, 0.03);
+  free.radius = 0.004;
+  free.elements = 5;
+  add_fiber(sc.sys, free, m);
+  sc.sys.set_gravity(Vec3(0, 0, -9.81));
+  sc.sys.set_global_damping(0.3);
+  DeadLoad load;
+  load.body = sc.sys.fibers()[2].tip_body();
+  load.anchor = Vec3(0.001, 0.0, 0.002);
+  load.force = Vec3(0.02, -0.01, 0.03);
+  load.moment = Vec3(0.0, 1e-4, 0.0);
+  load.ramp = 1.0;
+  sc.sys.add_load(load);
+  std::mt19937 rng(31);
+  sc.state = sc.sys.initial_state();
+  for (std::size_t i = 0; i < sc.state.size(); ++i) {
+    sc.state.x[i] += test::random_vec(rng, 5e-4);
+    sc.state.q[i] = test::rotate_world(sc.state.q[i], test::random_rotation_vector(rng, 0.1));
+    sc.state.v[i] = test::random_vec(rng, 0.3);
+    sc.state.w[i] = test::random_vec(rng, 10.0);
+  }
+  return sc;
+}
+
+TEST(FiberRuns, AFibersForcesAloneAreTheWholeEvaluations) {
+  Scene sc = make_scene();
+  Forces all;
+  sc.sys.implicit_forces(0.4, sc.state, all);
+  const BondNewtonMatrix matrix(sc.sys);
+  const auto& runs = matrix.independent_runs();
+  ASSERT_EQ(runs.size(), sc.sys.fibers().size());
+  Forces parts;
+  parts.reset(sc.state.size());
+  for (Vec3& f : parts.force) f = Vec3::Constant(7.0);  // overwritten within each run
+  ForcePowers sum;
+  for (std::size_t g = 0; g < runs.size(); ++g) {
+    const FiberRecord& fiber = sc.sys.fibers()[g];
+    EXPECT_EQ(runs[g].first, static_cast<std::size_t>(fiber.first_body));
+    EXPECT_EQ(runs[g].second, static_cast<std::size_t>(fiber.first_body + fiber.elements));
+    ForcePowers p;
+    ASSERT_TRUE(sc.sys.implicit_forces_of(0.4, sc.state, runs[g].first, runs[g].second, parts, p));
+    // Outside the run nothing changed yet.
+    for (std::size_t i = runs[g].second; i < sc.state.size(); ++i)
+      EXPECT_EQ(parts.force[i], Vec3::Constant(7.0)) << i;
+    sum.dissipation += p.dissipation;
+    sum.bond_dissipation += p.bond_dissipation;
+    sum.external += p.external;
+  }
+  for (std::size_t i = 0; i < sc.state.size(); ++i) {
+    EXPECT_EQ(parts.force[i], all.force[i]) << i;  // bit for bit: the same sums in bond order
+    EXPECT_EQ(parts.torque[i], all.torque[i]) << i;
+  }
+  EXPECT_GT(all.bond_dissipation_power, 0.0);
+  EXPECT_NEAR(sum.bond_dissipation, all.bond_dissipation_power, 1e-14 * all.bond_dissipation_power);
+  EXPECT_NEAR(sum.dissipation, all.dissipation_power, 1e-14 * all.dissipation_power);
+  EXPECT_NEAR(sum.external, all.external_power, 1e-14 * std::abs(all.external_power));
+}
+
+TEST(FiberRuns, ARunSolvesAloneAsInTheWholeSystem) {
+  Scene sc = make_scene();
+  BondNewtonMatrix matrix(sc.sys);
+  matrix.linearise(0.4, sc.state);
+  matrix.factorise(sc.state, 0.5e-4, 0.25e-8);
+  std::mt19937 rng(32);
+  std::vector<double> b(6 * sc.state.size());
+  for (double& x : b) x = test::uniform(rng, -1.0, 1.0);
+  std::vector<double> whole = b;
+  matrix.solve(whole);
+  for (const auto& [first, last] : matrix.independent_runs()) {
+    std::vector<double> part = b;
+    matrix.solve_run(part, first, last);
+    for (std::size_t k = 0; k < part.size(); ++k) {
+      if (k >= 6 * first && k < 6 * last)
+        EXPECT_NEAR(part[k], whole[k], 1e-14 * (1.0 + std::abs(whole[k]))) << k;
+      else
+        EXPECT_EQ(part[k], b[k]) << k;  // untouched
+    }
+  }
+}
+
+/// Forwards everything to a DemSystem but implicit_forces_of: imex then iterates all bodies
+/// together, as one run.
+class WithoutRuns final : public MechanicalSystem {
+ public:
+  explicit WithoutRuns(DemSystem& s) : s_(s) {}
+  std::size_t body_count() const override { return s_.body_count(); }
+  const std::vector<BodyInertia>& inertia() const override { return s_.inertia(); }
+  void implicit_forces(double t, const State& s, Forces& out) const override {
+    s_.implicit_forces(t, s, out);
+  }
+  void explicit_forces(double t, const State& s, Forces& out) const override {
+    s_.explicit_forces(t, s, out);
+  }
+  bool has_explicit_forces() const override { return s_.has_explicit_forces(); }
+  void commit_explicit_step(double t, double dt, const State& s) override {
+    s_.commit_explicit_step(t, dt, s);
+  }
+  double explicit_step_limit(const State& s) const override { return s_.explicit_step_limit(s); }
+  std::vector<std::pair<std::size_t, std::size_t>> implicit_coupling() const override {
+    return s_.implicit_coupling();
+  }
+  bool implicit_linearisation(double t, const State& s,
+                              std::vector<LinearisationBlock>& out) const override {
+    return s_.implicit_linearisation(t, s, out);
+  }
+  PotentialEnergies potential_energies(double t, const State& s) const override {
+    return s_.potential_energies(t, s);
+  }
+  CriticalSteps critical_steps() const override { return s_.critical_steps(); }
+  double length_scale() const override { return s_.length_scale(); }
+  double rate_scale() const override { return s_.rate_scale(); }
+
+ private:
+  DemSystem& s_;
+};
+
+// Three stiff fibers (E_b = 1e10 Pa) thrown into a cylinder: imex iterating fiber by fiber
+// reaches the state of imex iterating all bodies together, to the Newton tolerance, with fewer
+// fiber iterations. Each run is built afresh (the contact history lives in the model).
+TEST(FiberRuns, ImexIteratingFiberByFiberMatchesIteratingAllTogether) {
+  const CaseSpec spec =
+      parse_case(test::kFallingFibers, "falling.toml",
+                 {"materials.fiber.bond_modulus=1e10", "integrator.method=\"imex\"",
+                  "integrator.implicit_bonds=\"always\"", "run.duration=0.006"});
+  struct Run {
+    State state;
+    SolverStats stats;
+  };
+  auto run = [&](bool by_fiber) {
+    BuiltModel model = build_model(spec);
+    DemSystem& sys = *model.system;
+    WithoutRuns together(sys);
+    MechanicalSystem& system = by_fiber ? static_cast<MechanicalSystem&>(sys) : together;
+    auto integrator = make_integrator(model.integrator, system, sys.initial_state());
+    integrator->advance_to(0.006);
+    return Run{integrator->state(), integrator->stats()};
+  };
+  const Run fibers = run(true), all = run(false);
+  const double length = 8e-3;
+  double worst = 0.0;
+  for (std::size_t i = 0; i < fibers.state.size(); ++i)
+    worst = std::max(worst, (fibers.state.x[i] - all.state.x[i]).norm());
+  std::printf(
+      "fiber by fiber: %lld fiber iterations in %lld sweeps; together: %lld sweeps of "
+      "3 fibers; positions differ by %.3g of the fiber length\n",
+      static_cast<long long>(fibers.stats.newton_run_iterations),
+      static_cast<long long>(fibers.stats.newton_iterations),
+      static_cast<long long>(all.stats.newton_iterations), worst / length);
+  EXPECT_EQ(fibers.stats.steps, all.stats.steps);
+  EXPECT_LT(worst, 1e-6 * length);
+  EXPECT_GT(worst, 0.0) << "fibers that stop iterating early cannot give the same bits";
+  EXPECT_LT(fibers.stats.newton_run_iterations, 3 * all.stats.newton_iterations);
+  EXPECT_EQ(all.stats.newton_run_iterations, all.stats.newton_iterations);
+}
+
+}  // namespace
+}  // namespace fiberdem
