@@ -23,6 +23,7 @@ IntegratorSettings integrator_settings(const IntegratorSpec& spec) {
   s.atol_angular_velocity = spec.atol.angular_velocity;
   s.dt = spec.dt;
   s.safety = spec.safety;
+  s.step_policy.contact_fraction = spec.contact_fraction;
   s.implicit_bonds =
       spec.implicit_bonds == "always" ? ImplicitBonds::always : ImplicitBonds::automatic;
   s.max_step = spec.max_step;
@@ -132,7 +133,6 @@ void add_contact_bodies(const CaseSpec& spec, BuiltModel& built) {
 
   built.plate_bodies = plate_bodies;
   ContactSettings settings;
-  settings.contact_fraction = spec.integrator.contact_fraction;
   // The floor speed of resting contacts (ContactSettings::min_normal_speed).
   const double g = to_vec3(spec.run.gravity).norm();
   double r_min = std::numeric_limits<double>::infinity();

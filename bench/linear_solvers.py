@@ -120,6 +120,10 @@ def main():
                              f"run.duration={duration!r}"]
                 if bed == "impact":
                     overrides.append("output.vtk=false")
+                if method == "imex":
+                    # This compares linear solvers: imex solves for the bonds in every step
+                    # (by default its steps within the bonds' stable step take them explicitly).
+                    overrides.append('integrator.implicit_bonds="always"')
                 run_dir = out / f"{bed}-{method}-{solver}"
                 wall, rss, summary = run(args.fiberdem, case, overrides, run_dir, args.threads)
                 s = summary["solver_statistics"]

@@ -553,6 +553,12 @@ bool ContactModel::same_as_limit_state(const State& s) const {
                     [](const Quat& a, const Quat& b) { return a.coeffs() == b.coeffs(); });
 }
 
+void ContactModel::set_step_policy(const ExplicitStepPolicy& policy) {
+  std::lock_guard lock(mutex_.m);
+  policy_ = policy;
+  limit_valid_ = false;
+}
+
 double ContactModel::step_limit(const State& s) const {
   std::lock_guard lock(mutex_.m);
   if (limit_valid_ && same_as_limit_state(s)) return limit_;
@@ -578,9 +584,9 @@ double ContactModel::approach_limit(const ContactPair& pair, const State& s, dou
                                                        effective_mass(mass_a, mass_[pair.b]));
   // Slower than the speed at which fraction x the Hertz time is the limit, with a margin far
   // above the rounding of either side: the Hertz time cannot lower it either (spares the pow).
-  if (gap.closing < (1.0 - 1e-6) * hertz_speed_for_duration(p, limit / settings_.contact_fraction))
+  if (gap.closing < (1.0 - 1e-6) * hertz_speed_for_duration(p, limit / policy_.contact_fraction))
     return limit;
-  const double resolved = settings_.contact_fraction * hertz_contact_duration(p, gap.closing);
+  const double resolved = policy_.contact_fraction * hertz_contact_duration(p, gap.closing);
   return std::min(limit, std::max(resolved, travel));
 }
 
@@ -638,7 +644,7 @@ double ContactModel::limit_pass(double t, const State& s, CommitTarget* commit) 
             std::max(std::abs(ev.v_rel.dot(g.normal)), settings_.min_normal_speed);
         if (normal_speed > 0.0)
           part.limit = std::min(
-              part.limit, settings_.contact_fraction * hertz_contact_duration(ev.p, normal_speed));
+              part.limit, policy_.contact_fraction * hertz_contact_duration(ev.p, normal_speed));
         if (records) (*records)[pt] = Record{tp.point.slot, ev.history, ev.v_rel, ev.spin, t};
       }
       // The chunk's pairs that do not touch.
@@ -700,7 +706,7 @@ double ContactModel::limit_pass(double t, const State& s, CommitTarget* commit) 
     rebuild = rebuild || part.rebuild;
   }
   if (w2 > 0.0)
-    limit = std::min(limit, settings_.critical_fraction * 2.0 / (g + std::sqrt(g * g + w2)));
+    limit = std::min(limit, policy_.critical_fraction * 2.0 / (g + std::sqrt(g * g + w2)));
   if (commit) commit->rebuild = rebuild;
   return limit;
 }

@@ -74,24 +74,15 @@
 namespace fiberdem {
 
 struct ContactSettings {
-  double skin = 0.0;               ///< m; 0: half the smallest shape radius
-  double contact_fraction = 0.02;  ///< step <= this * Hertz contact time at the normal speed
-                                   ///< (closing or opening) of each touching pair
-  /// step <= this * 2 / (g + sqrt(g^2 + omega^2)), the damped Verlet limit with Gershgorin
-  /// bounds omega^2 and g over each body's contacts (stiffness and normal damping, contact-point
-  /// masses). 0.15 of the undamped 2 / omega was needed while bond damping could make the
-  /// default bond step unstable; with damped bounds for bonds and contacts, 0.5 reproduces
-  /// cases/impact_demo.toml's peak forces within 0.1 % of a run at 1/5 of the step (and the
-  /// old step count), where 0.15 took 3.4 times as many steps for the same answer.
-  double critical_fraction = 0.5;
-  /// m/s, >= 0: the normal speed below which the Hertz resolution (contact_fraction) and the
-  /// approach limit count a touching or approaching pair as if it moved at this speed. A body
-  /// that starts at rest on a wall or another body (a packed bed) has no closing speed and, at
-  /// zero overlap, no contact stiffness: without a floor nothing limits the step but the bonds,
-  /// and soft bonds (E_b = 79 Pa: an explicit bond step of 7 ms) let it sink 0.2 mm into the wall
-  /// in one step under gravity and blow up. The model builder sets it to sqrt(2 g r_min), the
-  /// speed of a fall through the smallest shape radius under gravity (0.14 m/s for r = 1 mm);
-  /// 0 (no floor) without gravity.
+  double skin = 0.0;  ///< m; 0: half the smallest shape radius
+  /// m/s, >= 0: the normal speed below which the Hertz resolution (contact_fraction of
+  /// ExplicitStepPolicy) and the approach limit count a touching or approaching pair as if it moved
+  /// at this speed. A body that starts at rest on a wall or another body (a packed bed) has no
+  /// closing speed and, at zero overlap, no contact stiffness: without a floor nothing limits the
+  /// step but the bonds, and soft bonds (E_b = 79 Pa: an explicit bond step of 7 ms) let it sink
+  /// 0.2 mm into the wall in one step under gravity and blow up. The model builder sets it to
+  /// sqrt(2 g r_min), the speed of a fall through the smallest shape radius under gravity (0.14 m/s
+  /// for r = 1 mm); 0 (no floor) without gravity.
   double min_normal_speed = 0.0;
 };
 
@@ -162,6 +153,9 @@ class ContactModel final : public ExplicitForceModel {
   void add_forces(double t, const State& s, Forces& out) const override;
   void commit_step(double t, double dt, const State& s) override;
   double step_limit(const State& s) const override;
+  /// The fractions of the contact time scales a step may take (ExplicitStepPolicy, from the
+  /// integrator's settings); the committed limit is recomputed at the next step_limit().
+  void set_step_policy(const ExplicitStepPolicy& policy) override;
   double elastic_energy(const State& s) const override;
 
   /// Normal force (N, >= 0 when pressed) that all contacts apply to each plate body and wall,
@@ -309,6 +303,7 @@ class ContactModel final : public ExplicitForceModel {
   std::vector<ContactWall> walls_;
   std::vector<std::vector<MaterialPair>> material_pairs_;
   ContactSettings settings_;
+  ExplicitStepPolicy policy_;
   VerletList list_;
   State list_state_;  ///< list_state()
   /// The touching points at the last commit, by chunk of the list as in a Configuration: pair

@@ -78,6 +78,8 @@ struct IntegratorSettings {
   std::optional<double> max_step;  ///< implicit: largest step, s (imex: default 100 bond
                                    ///< critical steps where no contact limits the step)
   ImplicitBonds implicit_bonds = ImplicitBonds::automatic;
+  /// The fractions of the explicit forces' time scales a step may take (contacts).
+  ExplicitStepPolicy step_policy;
   std::optional<int>
       order;  ///< cvode/ida: max BDF order (default 2); arkode: method order (default 3)
 };

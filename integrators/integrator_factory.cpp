@@ -99,8 +99,11 @@ std::vector<std::string> integrator_method_names() {
 std::unique_ptr<Integrator> make_integrator(const IntegratorSettings& settings,
                                             MechanicalSystem& system, const State& initial,
                                             double t0) {
-  if (const IntegratorMethod* m = find_integrator_method(settings.method))
+  if (const IntegratorMethod* m = find_integrator_method(settings.method)) {
+    // The step policy is the integrator's: the system's limits take it before the first step.
+    system.set_explicit_step_policy(settings.step_policy);
     return m->make(system, initial, t0, settings);
+  }
   throw std::invalid_argument(fmt::format("unknown integrator method \"{}\" (expected {})",
                                           settings.method,
                                           fmt::join(integrator_method_names(), ", ")));

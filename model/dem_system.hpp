@@ -67,6 +67,7 @@ class ExplicitForceModel {
   virtual void add_forces(double t, const State& s, Forces& out) const = 0;
   virtual void commit_step(double t, double dt, const State& s) = 0;
   virtual double step_limit(const State& s) const = 0;
+  virtual void set_step_policy(const ExplicitStepPolicy& /*policy*/) {}
   virtual double elastic_energy(const State& s) const = 0;
 };
 
@@ -118,6 +119,9 @@ class DemSystem final : public MechanicalSystem {
   bool has_explicit_forces() const override { return explicit_ != nullptr; }
   void commit_explicit_step(double t, double dt, const State& s) override;
   double explicit_step_limit(const State& s) const override;
+  void set_explicit_step_policy(const ExplicitStepPolicy& policy) override {
+    if (explicit_) explicit_->set_step_policy(policy);
+  }
   std::vector<std::pair<std::size_t, std::size_t>> implicit_coupling() const override;
   /// Analytic (BeamBond::linearise for bonds and clamps; background damping, whose torque
   /// -c I_w(q) w depends on orientation; dead loads, whose lever arm turns with the body).

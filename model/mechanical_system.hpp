@@ -58,6 +58,21 @@ struct CriticalSteps {
   double min() const;
 };
 
+/// How the integrator takes the explicit forces' time scales (integrator settings, applied by
+/// MechanicalSystem::set_explicit_step_policy): each step is at most
+/// - contact_fraction x the Hertz contact time at the normal speed (closing or opening) of each
+///   touching pair, and of each pair that may close within the step;
+/// - critical_fraction x 2 / (g + sqrt(g^2 + omega^2)), the damped Verlet limit with Gershgorin
+///   bounds omega^2 and g over each body's contacts (stiffness and normal damping, contact-point
+///   masses). 0.15 of the undamped 2 / omega was needed while bond damping could make the
+///   default bond step unstable; with damped bounds for bonds and contacts, 0.5 reproduces
+///   cases/impact_demo.toml's peak forces within 0.1 % of a run at 1/5 of the step (and the old
+///   step count), where 0.15 took 3.4 times as many steps for the same answer.
+struct ExplicitStepPolicy {
+  double contact_fraction = 0.02;
+  double critical_fraction = 0.5;
+};
+
 /// Thrown by a force evaluation that cannot produce a usable result for this state (a
 /// non-finite force, an impossible overlap). Integrators treat it as recoverable: they cut the
 /// step and retry, and report it as a failure only when that does not help.
@@ -104,6 +119,9 @@ class MechanicalSystem {
   virtual bool has_explicit_forces() const { return false; }
   /// Accepts the state at the end of an explicit (sub)step: contact history moves forward.
   virtual void commit_explicit_step(double /*t*/, double /*dt*/, const State& /*s*/) {}
+  /// The fractions of its time scales that explicit_step_limit() takes, from the integrator's
+  /// settings (make_integrator sets them); until then the defaults.
+  virtual void set_explicit_step_policy(const ExplicitStepPolicy& /*policy*/) {}
   /// Largest stable explicit step for the explicit forces at this state, s (inf: no limit).
   virtual double explicit_step_limit(const State& /*s*/) const { return CriticalSteps::none; }
 

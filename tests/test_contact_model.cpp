@@ -251,6 +251,25 @@ TEST(ContactModel, StepLimitIsFiniteAndShrinksWithApproachSpeed) {
   EXPECT_DOUBLE_EQ(m.contacts->step_limit(s), 0.5 * 0.5 * R / 1.0);
 }
 
+// The fractions of the contact time scales are the integrator's settings: make_integrator hands
+// them to the system, and a touching pair's limit follows contact_fraction.
+TEST(ContactModel, StepPolicyComesFromTheIntegratorSettings) {
+  const double R = 1e-3;
+  BuiltModel m = build(kMaterials + sphere({0, 0, R - 1e-7}, R) + plane("floor", 0.0));
+  State s = m.system->initial_state();
+  s.v[0] = Vec3(0, 0, -1.0);
+  const MaterialPair mp = mix_materials({2e11, 0.3, 0.6, 0.4}, {2e11, 0.3, 0.6, 0.4});
+  const ContactPairProperties p = make_pair_properties(mp, R, m.system->inertia()[0].mass);
+  const double hertz = hertz_contact_duration(p, 1.0);
+  for (const double fraction : {0.02, 0.005}) {
+    IntegratorSettings settings = m.integrator;
+    settings.method = "explicit";
+    settings.step_policy.contact_fraction = fraction;
+    const auto integrator = make_integrator(settings, *m.system, s);
+    EXPECT_NEAR(m.system->explicit_step_limit(s), fraction * hertz, 1e-9 * hertz) << fraction;
+  }
+}
+
 // (e) --------------------------------------------------------------------------------------------
 
 TEST(ContactModel, PlaneForceColumnEqualsTheForceOnTheSphere) {

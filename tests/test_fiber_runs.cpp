@@ -146,6 +146,9 @@ class WithoutRuns final : public MechanicalSystem {
   void commit_explicit_step(double t, double dt, const State& s) override {
     s_.commit_explicit_step(t, dt, s);
   }
+  void set_explicit_step_policy(const ExplicitStepPolicy& p) override {
+    s_.set_explicit_step_policy(p);
+  }
   double explicit_step_limit(const State& s) const override { return s_.explicit_step_limit(s); }
   std::vector<std::pair<std::size_t, std::size_t>> implicit_coupling() const override {
     return s_.implicit_coupling();
