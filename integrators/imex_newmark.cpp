@@ -57,7 +57,6 @@ class ImexNewmarkIntegrator final : public Integrator {
     inverse_ = inverse_inertia(system.inertia());
     forces_at(t0, state_, bond_, contact_);
     powers_ = LedgerPowers::of(bond_) + LedgerPowers::of(contact_);
-    trial_inertia_.resize(n);
     dx_.resize(n), dtheta_.resize(n), v_base_.resize(n), l_base_.resize(n), l_.resize(n);
     u_.resize(6 * n), delta_.resize(6 * n);
     length_ = system.length_scale();
@@ -185,6 +184,11 @@ class ImexNewmarkIntegrator final : public Integrator {
     }
   }
 
+  /// I_w of body i at trial_.q (formed where it is used: cheaper than keeping it).
+  WorldInertia trial_inertia(std::size_t i) const {
+    return WorldInertia(trial_.q[i], system_.inertia()[i].moments, inverse_[i]);
+  }
+
   /// Builds the trial state of corrections u_ (see the header) of body i into trial_. The
   /// Newton iterates' orientations are unit to round-off (exp of a small rotation times a unit
   /// quaternion); the accepted one is normalised.
@@ -201,8 +205,7 @@ class ImexNewmarkIntegrator final : public Integrator {
     }
     trial_.q[i] = quat_exp(dtheta_[i] + ut) * state_.q[i];
     if (normalise) trial_.q[i] = unit(trial_.q[i]);
-    trial_inertia_[i] = WorldInertia(trial_.q[i], in.moments, inverse_[i]);
-    trial_.w[i] = angular(in, trial_inertia_[i], l_base_[i]) + (2.0 / h) * ut;
+    trial_.w[i] = angular(in, trial_inertia(i), l_base_[i]) + (2.0 / h) * ut;
   }
   void trial_state(double h, bool normalise = false) {
     const std::size_t n = state_.size();
@@ -224,7 +227,7 @@ class ImexNewmarkIntegrator final : public Integrator {
     Vec3 rx = Vec3::Zero(), rt = Vec3::Zero();
     if (in.motion != Motion::fixed) {
       rx = in.mass * ux - h2 * f;
-      rt = momentum(in, trial_inertia_[i], ut) - h2 * t;
+      rt = momentum(in, trial_inertia(i), ut) - h2 * t;
     }
     constrain(in, rx, rt);
     for (int k = 0; k < 3; ++k) delta_[6 * i + k] = -rx[k], delta_[6 * i + 3 + k] = -rt[k];
@@ -288,8 +291,8 @@ class ImexNewmarkIntegrator final : public Integrator {
     const auto& inertia = system_.inertia();
     const std::size_t n = state_.size();
     const double h2 = 0.25 * h * h;
-    trial_ = state_;
-    // Predictor: everything explicit, the bond acceleration at n+1 taken as the one at n.
+    if (trial_.size() != n) trial_ = state_;  // (every entry is written by trial_state)
+      // Predictor: everything explicit, the bond acceleration at n+1 taken as the one at n.
 #pragma omp parallel for schedule(static) if (n > 512)
     for (std::size_t i = 0; i < n; ++i) {
       const BodyInertia& in = inertia[i];
@@ -474,7 +477,7 @@ class ImexNewmarkIntegrator final : public Integrator {
         const Vec3 ux(u_[6 * i], u_[6 * i + 1], u_[6 * i + 2]);
         const Vec3 ut(u_[6 * i + 3], u_[6 * i + 4], u_[6 * i + 5]);
         trial_bond_.force[i] = in.mass * ux / h2;
-        trial_bond_.torque[i] = momentum(in, trial_inertia_[i], ut) / h2;
+        trial_bond_.torque[i] = momentum(in, trial_inertia(i), ut) / h2;
       }
     }
     trial_contact_.reset(n);
@@ -494,7 +497,7 @@ class ImexNewmarkIntegrator final : public Integrator {
       if (explicit_bonds) df += trial_bond_.force[i] - bond_.force[i];
       trial_.v[i] += (0.5 * h * inverse_[i].mass) * df;
       if (in.motion == Motion::along_axis) continue;
-      const WorldInertia& r = trial_inertia_[i];
+      const WorldInertia r = trial_inertia(i);
       Vec3 l = l_base_[i] + 0.5 * h * (trial_contact_.torque[i] - contact_.torque[i]);
       if (explicit_bonds) {
         l += 0.5 * h * trial_bond_.torque[i];
@@ -534,8 +537,7 @@ class ImexNewmarkIntegrator final : public Integrator {
   StepSampler sampler_;  ///< the last step's start and the output sample
   Forces bond_, contact_, trial_bond_, trial_contact_;
   std::vector<Vec3> dx_, dtheta_, v_base_, l_base_, l_;
-  std::vector<WorldInertia> trial_inertia_;  ///< I_w at trial_.q
-  std::vector<InverseInertia> inverse_;      ///< of system_.inertia()
+  std::vector<InverseInertia> inverse_;  ///< of system_.inertia()
   std::vector<double> u_, delta_;
   double cap_ = inf;
   double h_factorised_ = 0.0;

@@ -35,7 +35,9 @@ void advance_one_step_method(double t_out, double cap, MechanicalSystem& system,
       sampler.start_step(state, t, ledger, accelerations());
       break;
     }
-    sampler.start_step(state, t, ledger, accelerations());
+    // Only a step that may reach t_out is sampled inside, so only its start is kept (one that
+    // ends short, as imex's halved steps do, leaves the next step to keep its own).
+    if (t + h >= t_out) sampler.start_step(state, t, ledger, accelerations());
     step(h);
   }
   sampler.sample(state, t, accelerations(), ledger, t_out);

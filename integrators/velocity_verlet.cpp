@@ -32,7 +32,6 @@ VelocityVerletIntegrator::VelocityVerletIntegrator(MechanicalSystem& system, con
   evaluate(t_, state_, forces_);
   momentum_half_.resize(state_.size());
   velocity_half_.resize(state_.size());
-  world_inertia_.resize(state_.size());
   inverse_ = inverse_inertia(system.inertia());
 }
 
@@ -41,12 +40,13 @@ void VelocityVerletIntegrator::evaluate(double t, const State& s, Forces& out) {
   if (system_.has_explicit_forces()) system_.explicit_forces(t, s, out);
   ++stats_.rhs_evaluations;
   const auto& inertia = system_.inertia();
-  for (std::size_t i = 0; i < s.size(); ++i) constrain(inertia[i], out.force[i], out.torque[i]);
-  for (std::size_t i = 0; i < s.size(); ++i)
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    constrain(inertia[i], out.force[i], out.torque[i]);
     if (!out.force[i].allFinite() || !out.torque[i].allFinite())
       throw IntegrationError(
           fmt::format("explicit: non-finite force on body {} at t = {:.9g} s", i, t), t,
           static_cast<int>(i));
+  }
 }
 
 namespace {
@@ -87,15 +87,17 @@ void VelocityVerletIntegrator::step(double h) {
     const Quat q_mid = quat_exp(0.5 * h * w_half) * state_.q[i];
     w_half = WorldInertia(q_mid, moments, inverse).solve(l_half);
     trial_.q[i] = unit(quat_exp(h * w_half) * state_.q[i]);
-    world_inertia_[i] = WorldInertia(trial_.q[i], moments, inverse);
-    trial_.w[i] = world_inertia_[i].solve(l_half + 0.5 * h * forces_.torque[i]);
+    trial_.w[i] =
+        WorldInertia(trial_.q[i], moments, inverse).solve(l_half + 0.5 * h * forces_.torque[i]);
   }
   evaluate(t_ + h, trial_, new_forces_);
 #pragma omp parallel for schedule(static) if (n > 512)
   for (std::ptrdiff_t i = 0; i < n; ++i) {
     trial_.v[i] = velocity_half_[i] + 0.5 * h * inverse_[i].mass * new_forces_.force[i];
     if (!turns(inertia[i])) continue;
-    trial_.w[i] = world_inertia_[i].solve(momentum_half_[i] + 0.5 * h * new_forces_.torque[i]);
+    // (I_w at q_{n+1} again: cheaper to form from the axis than to keep and read back)
+    trial_.w[i] = WorldInertia(trial_.q[i], inertia[i].moments, inverse_[i])
+                      .solve(momentum_half_[i] + 0.5 * h * new_forces_.torque[i]);
   }
   ledger_.add_step(h, LedgerPowers::of(forces_), LedgerPowers::of(new_forces_));
   std::swap(state_, trial_);

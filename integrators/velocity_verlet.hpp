@@ -47,8 +47,7 @@ class VelocityVerletIntegrator final : public Integrator {
   State state_, trial_;
   Forces forces_, new_forces_;
   std::vector<Vec3> momentum_half_, velocity_half_;
-  std::vector<WorldInertia> world_inertia_;  ///< at trial_.q, between the two halves of a step
-  std::vector<InverseInertia> inverse_;      ///< of system_.inertia()
+  std::vector<InverseInertia> inverse_;  ///< of system_.inertia()
   double t_;
   StepSampler sampler_;  ///< the last step's start and the output sample
   double dt_;
