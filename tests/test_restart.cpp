@@ -30,9 +30,9 @@ struct Runs {
 /// imex with its bonds implicit in every step (its soft-bond steps here would be explicit ones,
 /// which continue bit for bit as `explicit` does).
 Runs stop_and_continue(const std::string& method, int stop_after_samples) {
-  const CaseSpec spec = parse_case(kFallingFibers, "falling.toml",
-                                   {"integrator.method=" + method,
-                                    "integrator.implicit_bonds=\"always\""});
+  const CaseSpec spec =
+      parse_case(kFallingFibers, "falling.toml",
+                 {"integrator.method=" + method, "integrator.implicit_bonds=\"always\""});
   Runs r;
   {
     BuiltModel model = build_model(spec);
