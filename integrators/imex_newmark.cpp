@@ -61,6 +61,7 @@ class ImexNewmarkIntegrator final : public Integrator {
     u_.resize(6 * n), delta_.resize(6 * n);
     length_ = system.length_scale();
     {
+      // (an empty range asks whether the system evaluates runs alone)
       Forces probe;
       ForcePowers none;
       by_run_ = newton_.independent_runs().size() > 1 &&

@@ -92,6 +92,24 @@ void DemSystem::add_body_terms(double t, const State& s, std::size_t i, Forces& 
   }
 }
 
+namespace {
+
+/// Adds one evaluated bond to its movable ends' forces and its dissipation to the powers.
+void add_bond_result(const BondLink& link, const BondEvaluation& e, Forces& out,
+                     ForcePowers& powers) {
+  if (link.body_a != BondLink::fixed) {
+    out.force[link.body_a] += e.force_a;
+    out.torque[link.body_a] += e.torque_a;
+  }
+  if (link.body_b != BondLink::fixed) {
+    out.force[link.body_b] += e.force_b;
+    out.torque[link.body_b] += e.torque_b;
+  }
+  powers.bond_dissipation += e.dissipation_power;
+}
+
+}  // namespace
+
 void DemSystem::implicit_forces(double t, const State& s, Forces& out) const {
   const std::size_t n = body_count();
   out.reset(n);
@@ -110,16 +128,7 @@ void DemSystem::implicit_forces(double t, const State& s, Forces& out) const {
   ForcePowers powers;
   for (std::size_t k = 0; k < bonds_.size(); ++k) {
     const BondLink& link = bonds_[k];
-    const BondEvaluation& e = evaluated[k];
-    if (link.body_a != BondLink::fixed) {
-      out.force[link.body_a] += e.force_a;
-      out.torque[link.body_a] += e.torque_a;
-    }
-    if (link.body_b != BondLink::fixed) {
-      out.force[link.body_b] += e.force_b;
-      out.torque[link.body_b] += e.torque_b;
-    }
-    powers.bond_dissipation += e.dissipation_power;
+    add_bond_result(link, evaluated[k], out, powers);
   }
   powers.dissipation = powers.bond_dissipation;
   for (std::size_t i = 0; i < n; ++i) add_body_terms(t, s, i, out, powers);
@@ -147,17 +156,10 @@ bool DemSystem::implicit_forces_of(double t, const State& s, std::size_t first, 
   powers = {};
   for (const int k : bonds) {
     const BondLink& link = bonds_[static_cast<std::size_t>(k)];
-    const BondEvaluation e = link.law.evaluate(end_pose(s, link.body_a, link.fixed_a),
-                                               end_pose(s, link.body_b, link.fixed_b));
-    if (link.body_a != BondLink::fixed) {
-      out.force[link.body_a] += e.force_a;
-      out.torque[link.body_a] += e.torque_a;
-    }
-    if (link.body_b != BondLink::fixed) {
-      out.force[link.body_b] += e.force_b;
-      out.torque[link.body_b] += e.torque_b;
-    }
-    powers.bond_dissipation += e.dissipation_power;
+    add_bond_result(link,
+                    link.law.evaluate(end_pose(s, link.body_a, link.fixed_a),
+                                      end_pose(s, link.body_b, link.fixed_b)),
+                    out, powers);
   }
   powers.dissipation = powers.bond_dissipation;
   for (std::size_t i = first; i < last; ++i) add_body_terms(t, s, i, out, powers);

@@ -18,6 +18,7 @@
 
 #include "app/case_file.hpp"
 #include "app/model_builder.hpp"
+#include "forwarding_system.hpp"
 #include "integrators/block_jacobian.hpp"
 #include "integrators/integrator.hpp"
 #include "integrators/rigid_body_ode.hpp"
@@ -232,37 +233,13 @@ TEST(AnalyticJacobian, MatchesOracleForBondsAlone) {
 
 /// Forwards everything to a DemSystem but its linearisation: the integrators then fall back
 /// to the finite-difference Jacobian.
-class WithoutLinearisation final : public MechanicalSystem {
+class WithoutLinearisation final : public test::ForwardingSystem {
  public:
-  explicit WithoutLinearisation(DemSystem& s) : s_(s) {}
-  std::size_t body_count() const override { return s_.body_count(); }
-  const std::vector<BodyInertia>& inertia() const override { return s_.inertia(); }
-  void implicit_forces(double t, const State& s, Forces& out) const override {
-    s_.implicit_forces(t, s, out);
+  using ForwardingSystem::ForwardingSystem;
+  bool implicit_linearisation(double, const State&,
+                              std::vector<LinearisationBlock>&) const override {
+    return false;
   }
-  void explicit_forces(double t, const State& s, Forces& out) const override {
-    s_.explicit_forces(t, s, out);
-  }
-  bool has_explicit_forces() const override { return s_.has_explicit_forces(); }
-  void commit_explicit_step(double t, double dt, const State& s) override {
-    s_.commit_explicit_step(t, dt, s);
-  }
-  void set_explicit_step_policy(const ExplicitStepPolicy& p) override {
-    s_.set_explicit_step_policy(p);
-  }
-  double explicit_step_limit(const State& s) const override { return s_.explicit_step_limit(s); }
-  std::vector<std::pair<std::size_t, std::size_t>> implicit_coupling() const override {
-    return s_.implicit_coupling();
-  }
-  PotentialEnergies potential_energies(double t, const State& s) const override {
-    return s_.potential_energies(t, s);
-  }
-  CriticalSteps critical_steps() const override { return s_.critical_steps(); }
-  double length_scale() const override { return s_.length_scale(); }
-  double rate_scale() const override { return s_.rate_scale(); }
-
- private:
-  DemSystem& s_;
 };
 
 // cases/cantilever.toml (20 elements, E_b = 7.9e9 Pa, ramped tip load, background damping)

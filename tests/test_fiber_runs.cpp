@@ -13,6 +13,7 @@
 #include "app/case_file.hpp"
 #include "app/model_builder.hpp"
 #include "falling_fibers.hpp"
+#include "forwarding_system.hpp"
 #include "integrators/bond_newton_matrix.hpp"
 #include "integrators/integrator.hpp"
 #include "model/dem_system.hpp"
@@ -131,41 +132,13 @@ TEST(FiberRuns, ARunSolvesAloneAsInTheWholeSystem) {
 
 /// Forwards everything to a DemSystem but implicit_forces_of: imex then iterates all bodies
 /// together, as one run.
-class WithoutRuns final : public MechanicalSystem {
+class WithoutRuns final : public test::ForwardingSystem {
  public:
-  explicit WithoutRuns(DemSystem& s) : s_(s) {}
-  std::size_t body_count() const override { return s_.body_count(); }
-  const std::vector<BodyInertia>& inertia() const override { return s_.inertia(); }
-  void implicit_forces(double t, const State& s, Forces& out) const override {
-    s_.implicit_forces(t, s, out);
+  using ForwardingSystem::ForwardingSystem;
+  bool implicit_forces_of(double, const State&, std::size_t, std::size_t, Forces&,
+                          ForcePowers&) const override {
+    return false;
   }
-  void explicit_forces(double t, const State& s, Forces& out) const override {
-    s_.explicit_forces(t, s, out);
-  }
-  bool has_explicit_forces() const override { return s_.has_explicit_forces(); }
-  void commit_explicit_step(double t, double dt, const State& s) override {
-    s_.commit_explicit_step(t, dt, s);
-  }
-  void set_explicit_step_policy(const ExplicitStepPolicy& p) override {
-    s_.set_explicit_step_policy(p);
-  }
-  double explicit_step_limit(const State& s) const override { return s_.explicit_step_limit(s); }
-  std::vector<std::pair<std::size_t, std::size_t>> implicit_coupling() const override {
-    return s_.implicit_coupling();
-  }
-  bool implicit_linearisation(double t, const State& s,
-                              std::vector<LinearisationBlock>& out) const override {
-    return s_.implicit_linearisation(t, s, out);
-  }
-  PotentialEnergies potential_energies(double t, const State& s) const override {
-    return s_.potential_energies(t, s);
-  }
-  CriticalSteps critical_steps() const override { return s_.critical_steps(); }
-  double length_scale() const override { return s_.length_scale(); }
-  double rate_scale() const override { return s_.rate_scale(); }
-
- private:
-  DemSystem& s_;
 };
 
 // Three stiff fibers (E_b = 1e10 Pa) thrown into a cylinder: imex iterating fiber by fiber
