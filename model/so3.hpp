@@ -28,6 +28,13 @@ inline Quat unit(const Quat& q) {
   return u;
 }
 
+/// The body z axis in the world, q e_z for a unit quaternion q (the third column of its rotation
+/// matrix, without the other two).
+inline Vec3 body_z_axis(const Quat& q) {
+  return Vec3(2.0 * (q.x() * q.z() + q.w() * q.y()), 2.0 * (q.y() * q.z() - q.w() * q.x()),
+              1.0 - 2.0 * (q.x() * q.x() + q.y() * q.y()));
+}
+
 /// quat_exp for |phi| >= 1e-2 (sin and cos).
 Quat quat_exp_large(const Vec3& phi);
 

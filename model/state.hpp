@@ -83,8 +83,7 @@ class WorldInertia {
   WorldInertia(const Quat& q, const Vec3& moments, const InverseInertia& inverse)
       : moments_(moments), inverse_(inverse.moments), symmetric_(moments.x() == moments.y()) {
     if (symmetric_) {
-      axis_ = Vec3(2.0 * (q.x() * q.z() + q.w() * q.y()), 2.0 * (q.y() * q.z() - q.w() * q.x()),
-                   1.0 - 2.0 * (q.x() * q.x() + q.y() * q.y()));
+      axis_ = body_z_axis(q);
     } else {
       rotation_ = q.toRotationMatrix();
     }
