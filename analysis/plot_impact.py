@@ -135,7 +135,8 @@ def main():
     plot_forces(run, summary)
     plot_layers(run)
     plot_chain(run, summary)
-    print(f"plots: {run}/forces.png, layers.png, chain.png")
+    # (the folder may be a run's staging folder, renamed when the run is written: no path)
+    print("plots: forces.png, layers.png, chain.png")
     return 0
 
 
