@@ -288,15 +288,7 @@ void BondNewtonMatrix::solve_run(std::vector<double>& b, std::size_t first,
 
 void BondNewtonMatrix::solve(std::vector<double>& b) const {
   if (tridiagonal_) {
-    using Vec6 = Eigen::Matrix<double, 6, 1>;
-    const auto part = [&](std::size_t i) { return Eigen::Map<Vec6>(b.data() + 6 * i); };
-    for (std::size_t i = 1; i < bodies_; ++i)
-      if (lower_[i] >= 0) part(i) -= multipliers_[i] * part(i - 1);
-    for (std::size_t i = bodies_; i-- > 0;) {
-      Vec6 y = part(i);
-      if (i + 1 < bodies_ && upper_[i + 1] >= 0) y -= s_blocks_[upper_[i + 1]] * part(i + 1);
-      part(i) = inverses_[i] * y;
-    }
+    solve_run(b, 0, bodies_);  // all bodies as one run: the same sweeps
     return;
   }
   if (backend_) {

@@ -27,14 +27,14 @@ constexpr int max_step_halvings = 6;
 /// Angular acceleration I_w^-1 t (inertia: I_w at the body's orientation); zero for bodies
 /// that do not turn, the axis component for planar ones.
 inline Vec3 angular(const BodyInertia& in, const WorldInertia& inertia, const Vec3& t) {
-  if (in.motion == Motion::fixed || in.motion == Motion::along_axis) return Vec3::Zero();
+  if (!turns(in)) return Vec3::Zero();
   Vec3 a = inertia.solve(t);
   if (in.motion == Motion::planar) a = a.dot(in.axis) * in.axis;
   return a;
 }
 
 inline Vec3 momentum(const BodyInertia& in, const WorldInertia& inertia, const Vec3& w) {
-  if (in.motion == Motion::fixed || in.motion == Motion::along_axis) return Vec3::Zero();
+  if (!turns(in)) return Vec3::Zero();
   return inertia.times(w);
 }
 
@@ -199,7 +199,7 @@ class ImexNewmarkIntegrator final : public Integrator {
     const Vec3 ut(u_[6 * i + 3], u_[6 * i + 4], u_[6 * i + 5]);
     trial_.x[i] = state_.x[i] + dx_[i] + ux;
     trial_.v[i] = v_base_[i] + (2.0 / h) * ux;
-    if (in.motion == Motion::fixed || in.motion == Motion::along_axis) {
+    if (!turns(in)) {
       trial_.q[i] = state_.q[i];
       trial_.w[i] = state_.w[i];
       return;

@@ -49,14 +49,6 @@ void VelocityVerletIntegrator::evaluate(double t, const State& s, Forces& out) {
   }
 }
 
-namespace {
-
-bool turns(const BodyInertia& in) {
-  return in.motion != Motion::fixed && in.motion != Motion::along_axis;
-}
-
-}  // namespace
-
 void VelocityVerletIntegrator::step(double h) {
   const auto& inertia = system_.inertia();
   const auto n = static_cast<std::ptrdiff_t>(state_.size());

@@ -23,6 +23,12 @@ struct BodyInertia {
   Vec3 axis = Vec3::UnitZ();  ///< unit world axis for Motion::along_axis and Motion::planar
 };
 
+/// Whether the body may turn (free or planar): fixed and along-axis bodies keep their
+/// orientation.
+inline bool turns(const BodyInertia& b) {
+  return b.motion != Motion::fixed && b.motion != Motion::along_axis;
+}
+
 /// Projects a force and torque onto the motions a body allows (the constraint reaction is
 /// implied, not computed): along_axis keeps F.axis, planar the in-plane force and the torque
 /// about the axis, fixed nothing.
