@@ -25,6 +25,7 @@
 #include "app/run_output.hpp"
 #include "app/simulation.hpp"
 #include "app/spec_json.hpp"
+#include "integrators/rank_group.hpp"
 
 namespace fiberdem {
 
@@ -178,6 +179,7 @@ int impact_run(const CaseSpec& spec, const RunCommandOptions& options,
   BuiltModel model;
   try {
     model = build_impact_model(spec, *packing, run_case);
+    model.integrator.ranks = process_ranks();
     make_integrator(model.integrator, *model.system, model.system->initial_state());
     write_packing_file(out->staging() / "packing.json", *packing);
   } catch (const std::exception& e) {
@@ -277,7 +279,9 @@ int impact_run(const CaseSpec& spec, const RunCommandOptions& options,
     write_chain_csv(staging / "chain.csv", *model.system, recorder.pre_impact().state, before,
                     peak);
     if (vtk) vtk->finish();
-    if (completed) run_analysis_script("plot_impact.py", {staging.string()}, options.quiet);
+    const bool writes = !process_ranks() || process_ranks()->rank() == 0;  // (run_command.cpp)
+    if (completed && writes)
+      run_analysis_script("plot_impact.py", {staging.string()}, options.quiet);
   });
   if (code == 0 && !options.quiet) {
     const json& w = extra["waves"];

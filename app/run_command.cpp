@@ -1,8 +1,11 @@
 #include "run_command.hpp"
 
 #include <fmt/format.h>
+#include <unistd.h>
+#include <filesystem>
 #include <iostream>
 #include <optional>
+#include <system_error>
 
 #include "app/case_file.hpp"
 #include "app/dry_run.hpp"
@@ -13,24 +16,75 @@
 #include "app/run_output.hpp"
 #include "app/simulation.hpp"
 #include "app/spec_json.hpp"
+#include "integrators/rank_group.hpp"
 
 namespace fiberdem {
 
-int run_command(const RunCommandOptions& options) {
-  if (options.dry_run) return dry_run_command(options);
+namespace {
+
+/// A distributed run's ranks other than 0 compute what rank 0 does but write nothing of the
+/// run's: their output goes to a private folder of the system's temporary directory, removed
+/// when the run ends, with no progress lines, warnings, VTK or plots.
+class PrivateOutput {
+ public:
+  PrivateOutput(CaseSpec& spec, RunCommandOptions& options) {
+    const auto ranks = process_ranks();
+    if (!ranks || ranks->rank() == 0) return;
+    dir_ = std::filesystem::temp_directory_path() /
+           fmt::format("fiberdem-rank{}-{}", ranks->rank(), static_cast<long>(::getpid()));
+    spec.output.dir = dir_.string();
+    spec.output.vtk = false;
+    options.quiet = true;
+    // (rank 0 prints the same warnings and errors: every rank computes the same run)
+    saved_ = std::cerr.rdbuf(nullptr);
+  }
+  ~PrivateOutput() {
+    if (dir_.empty()) return;
+    std::cerr.rdbuf(saved_);
+    std::error_code ignored;
+    for (const char* suffix : {"", ".partial", ".failed", ".restart"})
+      std::filesystem::remove_all(dir_.string() + suffix, ignored);
+  }
+  PrivateOutput(const PrivateOutput&) = delete;
+  PrivateOutput& operator=(const PrivateOutput&) = delete;
+
+ private:
+  std::filesystem::path dir_;
+  std::streambuf* saved_ = nullptr;
+};
+
+/// A run over several ranks shares out imex's bond solve; the other methods run on one rank.
+void check_ranks(const CaseSpec& spec) {
+  const auto ranks = process_ranks();
+  if (ranks && ranks->size() > 1 && spec.integrator.method != "imex")
+    throw std::invalid_argument(fmt::format(
+        "{}: integrator.method = \"{}\" runs on one MPI rank; a run over {} ranks shares out the "
+        "bond solve of imex (the method for beds): set integrator.method = \"imex\", or start "
+        "the run without mpirun",
+        spec.source, spec.integrator.method, ranks->size()));
+}
+
+}  // namespace
+
+int run_command(const RunCommandOptions& given) {
+  if (given.dry_run) return dry_run_command(given);
+  RunCommandOptions options = given;
   CaseSpec spec;
   BuiltModel model;
   std::optional<RestartSource> restart;
   try {
     spec = read_case_file(options.case_path, options.overrides);
     if (!options.restart.empty()) restart = load_restart(options.restart, spec);
+    check_ranks(spec);
   } catch (const std::exception& e) {
     std::cerr << "fiberdem: error: " << e.what() << '\n';
     return 1;
   }
+  const PrivateOutput private_output(spec, options);
   if (spec.impact) return impact_run(spec, options, restart ? &*restart : nullptr);
   try {
     model = build_model(spec);
+    model.integrator.ranks = process_ranks();
     // Constructing the integrator once validates method and solver before any file is touched.
     make_integrator(model.integrator, *model.system, model.system->initial_state());
   } catch (const std::exception& e) {

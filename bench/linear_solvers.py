@@ -19,14 +19,14 @@ invocation (the same machine state); OMP_NUM_THREADS is set to --threads for eve
 import argparse
 import csv
 import json
-import math
 import os
-import random
 import re
 import subprocess
 import sys
 import time
 from pathlib import Path
+
+from falling_beds import falling_bed_case
 
 HERE = Path(__file__).resolve().parent
 SOURCE = HERE.parent
@@ -34,45 +34,9 @@ SOURCE = HERE.parent
 
 def bed16_case(path: Path, duration: float) -> None:
     """960 fibers x 20 elements (20 mm long, r = 0.5 mm) in a cylinder of radius 30 mm: four
-    layers of upright fibers on a 3 mm grid, each tilted by up to 5 degrees (so that none
-    touches another), falling at 0.5 m/s onto a floor under gravity."""
-    rng = random.Random(1)
-    lines = [
-        "[run]", f"duration = {duration!r}", f"output_interval = {duration!r}",
-        "gravity = [0.0, 0.0, -9.81]",
-        "[integrator]", 'method = "imex"',
-        "[materials.resin]", "density = 1180.0", "youngs_modulus = 1e8", "bond_modulus = 7.9e9",
-        "poisson_ratio = 0.3", "restitution = 0.5", "friction = 0.3", "bond_damping = 0.1",
-        "[[planes]]", 'name = "floor"', "point = [0.0, 0.0, 0.0]", "normal = [0.0, 0.0, 1.0]",
-        'material = "resin"',
-        "[[cylinders]]", 'name = "wall"', "point = [0.0, 0.0, 0.0]", "axis = [0.0, 0.0, 1.0]",
-        "radius = 0.03", 'material = "resin"',
-    ]
-    length, radius, pitch = 0.02, 5e-4, 3e-3
-    count = 0
-    for layer in range(4):
-        for i in range(-9, 10):
-            for j in range(-9, 10):
-                if count == 960:
-                    break
-                x, y = i * pitch, j * pitch
-                if math.hypot(x, y) > 0.0265:
-                    continue
-                tilt, turn = math.radians(rng.uniform(0, 5)), rng.uniform(0, 2 * math.pi)
-                dx = 0.5 * length * math.sin(tilt) * math.cos(turn)
-                dy = 0.5 * length * math.sin(tilt) * math.sin(turn)
-                dz = 0.5 * length * math.cos(tilt)
-                z = 0.002 + layer * (length + 0.004) + 0.5 * length
-                ox = 0.0
-                lines += [
-                    "[[fibers]]", 'material = "resin"', f"radius = {radius}",
-                    f"start = [{x + ox - dx!r}, {y - dy!r}, {z - dz!r}]",
-                    f"end = [{x + ox + dx!r}, {y + dy!r}, {z + dz!r}]",
-                    "elements = 20", "velocity = [0.0, 0.0, -0.5]",
-                ]
-                count += 1
-    lines += ["[output]", 'dir = "out/bench/bed16"']
-    path.write_text("\n".join(lines) + "\n")
+    layers of upright fibers on a 3 mm grid (falling_beds.py)."""
+    falling_bed_case(path, duration, fibers=960, layers=4, container_radius=0.03,
+                     output_dir="out/bench/bed16")
 
 
 def run(fiberdem, case, overrides, out_dir, threads):

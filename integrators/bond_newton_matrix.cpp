@@ -32,6 +32,26 @@ Mat6 motion_projector(const BodyInertia& b) {
 
 }  // namespace
 
+std::vector<std::pair<std::size_t, std::size_t>> chain_runs(const MechanicalSystem& system) {
+  const std::size_t n = system.body_count();
+  // linked[i]: body i couples to body i - 1 (so it continues that body's run)
+  std::vector<char> linked(n, 0);
+  for (const auto& [a, b] : system.implicit_coupling()) {
+    const std::size_t lo = std::min(a, b), hi = std::max(a, b);
+    if (hi == lo) continue;
+    if (hi != lo + 1) return {};
+    linked[hi] = 1;
+  }
+  std::vector<std::pair<std::size_t, std::size_t>> runs;
+  std::size_t first = 0;
+  for (std::size_t i = 1; i <= n; ++i)
+    if (i == n || !linked[i]) {
+      runs.emplace_back(first, i);
+      first = i;
+    }
+  return runs;
+}
+
 struct BondNewtonMatrix::Klu {
   klu_common common;
   klu_symbolic* symbolic = nullptr;
@@ -52,6 +72,7 @@ BondNewtonMatrix::BondNewtonMatrix(const MechanicalSystem& system,
       klu_(std::make_unique<Klu>()),
       backend_(std::move(backend)) {
   runs_ = {{0, bodies_}};
+  owned_last_ = bodies_;
   neighbours_.assign(bodies_, {});
   for (std::size_t i = 0; i < bodies_; ++i) neighbours_[i].push_back(i);
   for (const auto& [a, b] : system.implicit_coupling()) {
@@ -212,12 +233,25 @@ void BondNewtonMatrix::finite_difference_linearisation(double t, const State& s)
     }
 }
 
+void BondNewtonMatrix::set_owned(std::size_t first, std::size_t last) {
+  if (first > last || last > bodies_)
+    throw std::invalid_argument("BondNewtonMatrix::set_owned: a range outside the bodies");
+  if (!tridiagonal_ && !backend_ && (first > 0 || last < bodies_))
+    throw std::invalid_argument(
+        "BondNewtonMatrix::set_owned: a part of the bodies needs chains or a back-end");
+  owned_first_ = first, owned_last_ = last;
+}
+
 void BondNewtonMatrix::factorise(const State& s, double c_damping, double c_stiffness) {
   const auto& inertia = system_.inertia();
+  const auto owned = [&](std::size_t i) { return i >= owned_first_ && i < owned_last_; };
   std::vector<Mat6> projector(bodies_);
-  for (std::size_t i = 0; i < bodies_; ++i) projector[i] = motion_projector(inertia[i]);
+  for (std::size_t i = owned_first_; i < owned_last_; ++i)
+    projector[i] = motion_projector(inertia[i]);
   for (std::size_t k = 0; k < blocks_.size(); ++k) {
     const Block& b = blocks_[k];
+    // (owned rows couple to owned columns only: the owned bodies are whole runs)
+    if (!owned(b.row)) continue;
     Mat6 block =
         projector[b.row] * (c_damping * b.damping + c_stiffness * b.stiffness) * projector[b.col];
     if (b.row == b.col) {
@@ -234,9 +268,9 @@ void BondNewtonMatrix::factorise(const State& s, double c_damping, double c_stif
   ++factorisations_;
   if (tridiagonal_) {
     // Block LU: D'_0 = D_0; W_i = L_i D'_{i-1}^-1, D'_i = D_i - W_i U_{i-1}.
-    for (std::size_t i = 0; i < bodies_; ++i) {
+    for (std::size_t i = owned_first_; i < owned_last_; ++i) {
       Mat6 d = s_blocks_[block_index(i, i)];
-      if (i > 0 && lower_[i] >= 0) {
+      if (i > owned_first_ && lower_[i] >= 0) {
         multipliers_[i] = s_blocks_[lower_[i]] * pivots_[i - 1].inverse();
         if (upper_[i] >= 0) d -= multipliers_[i] * s_blocks_[upper_[i]];
       } else {
@@ -288,7 +322,7 @@ void BondNewtonMatrix::solve_run(std::vector<double>& b, std::size_t first,
 
 void BondNewtonMatrix::solve(std::vector<double>& b) const {
   if (tridiagonal_) {
-    solve_run(b, 0, bodies_);  // all bodies as one run: the same sweeps
+    solve_run(b, owned_first_, owned_last_);  // all (owned) bodies as one run: the same sweeps
     return;
   }
   if (backend_) {
@@ -297,7 +331,9 @@ void BondNewtonMatrix::solve(std::vector<double>& b) const {
           "the bond Newton system did not converge in the linear "
           "solver (" +
           backend_->last_failure() + ")");
-    b.swap(solution_);
+    std::copy(solution_.begin() + static_cast<std::ptrdiff_t>(6 * owned_first_),
+              solution_.begin() + static_cast<std::ptrdiff_t>(6 * owned_last_),
+              b.begin() + static_cast<std::ptrdiff_t>(6 * owned_first_));
     return;
   }
   if (!klu_solve(klu_->symbolic, klu_->numeric, static_cast<int>(6 * bodies_), 1, b.data(),

@@ -37,6 +37,11 @@
 
 namespace fiberdem {
 
+/// The fibers of the system's implicit coupling as runs [first, last) of consecutive bodies, in
+/// body order and covering every body, where every body couples only to the bodies next to it
+/// in body order (chains: what the block-tridiagonal solve needs); empty otherwise.
+std::vector<std::pair<std::size_t, std::size_t>> chain_runs(const MechanicalSystem& system);
+
 class BondNewtonMatrix {
  public:
   /// backend: null for the built-in direct solvers (block-tridiagonal LU or KLU).
@@ -62,6 +67,10 @@ class BondNewtonMatrix {
   /// Solves the rows of one of independent_runs() in place; b's other entries are neither read
   /// nor written (a run of all bodies: solve()).
   void solve_run(std::vector<double>& b, std::size_t first, std::size_t last) const;
+  /// A distributed run: only the bodies [first, last) (whole runs of chain_runs()) are this
+  /// rank's. factorise() then forms and factorises their rows alone, and a back-end made for
+  /// those rows solves them; solve() and solve_run() leave the other entries as they were.
+  void set_owned(std::size_t first, std::size_t last);
   /// Krylov iterations of the back-end (0 for the direct solvers).
   std::int64_t linear_iterations() const { return backend_ ? backend_->iterations() : 0; }
   /// Back-end solves that did not converge.
@@ -102,6 +111,7 @@ class BondNewtonMatrix {
   /// Block tridiagonal path: S blocks by body, the factors D'_i (LU) and W_i = L_i D'_{i-1}^-1.
   bool tridiagonal_ = false;
   std::vector<std::pair<std::size_t, std::size_t>> runs_;  ///< independent_runs()
+  std::size_t owned_first_ = 0, owned_last_ = 0;           ///< set_owned(); all by default
   std::vector<Mat6> s_blocks_;
   std::vector<int> lower_, upper_;  ///< block index of (i, i-1) and (i-1, i), -1: none
   std::vector<Eigen::PartialPivLU<Mat6>> pivots_;

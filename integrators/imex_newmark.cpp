@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <exception>
 #include <limits>
@@ -38,16 +39,54 @@ inline Vec3 momentum(const BodyInertia& in, const WorldInertia& inertia, const V
   return inertia.times(w);
 }
 
+/// This rank's share of a distributed run (IntegratorSettings::ranks): whole fibers, in
+/// contiguous body ranges balanced by body count. Every rank holds the whole state and evaluates
+/// the contacts of all bodies; the bond forces, the Newton iteration and the factorisation of
+/// the bond matrix are shared out, and each step's corrections are exchanged.
+struct Distribution {
+  std::shared_ptr<const RankGroup> ranks;  ///< null: one rank
+  std::vector<std::size_t> bodies;         ///< rank r: bodies [bodies[r], bodies[r + 1])
+  std::vector<std::size_t> entries;        ///< the same, 6 entries per body
+  std::size_t first = 0, last = 0;         ///< this rank's bodies
+};
+
+Distribution distribute(const MechanicalSystem& system, const State& initial,
+                        const IntegratorSettings& settings) {
+  Distribution d;
+  d.last = system.body_count();
+  if (!settings.ranks || settings.ranks->size() < 2) return d;
+  const auto runs = chain_runs(system);
+  Forces probe;
+  ForcePowers none;
+  if (runs.empty() || !system.implicit_forces_of(0.0, initial, 0, 0, probe, none))
+    throw std::invalid_argument(
+        "imex over MPI ranks needs a bond system of fibers (chains of consecutive bodies) whose "
+        "forces are evaluated fiber by fiber; this system is not one: run it on one rank");
+  d.ranks = settings.ranks;
+  d.bodies = balanced_run_partition(runs, d.ranks->size());
+  for (const std::size_t b : d.bodies) d.entries.push_back(6 * b);
+  d.first = d.bodies[static_cast<std::size_t>(d.ranks->rank())];
+  d.last = d.bodies[static_cast<std::size_t>(d.ranks->rank()) + 1];
+  return d;
+}
+
+std::unique_ptr<SparseLinearSolver> make_backend(const IntegratorSettings& settings,
+                                                 const Distribution& d) {
+  if (settings.linear_solver == "klu") return nullptr;
+  LinearSolverOptions options{settings.linear_solver_options};
+  if (d.ranks)
+    options.distributed = true, options.first_row = 6 * d.first, options.last_row = 6 * d.last;
+  return make_sparse_linear_solver(settings.linear_solver, options);
+}
+
 class ImexNewmarkIntegrator final : public Integrator {
  public:
   ImexNewmarkIntegrator(MechanicalSystem& system, const State& initial, double t0,
                         const IntegratorSettings& settings)
       : system_(system),
         settings_(settings),
-        newton_(system, settings.linear_solver == "klu"
-                            ? nullptr
-                            : make_sparse_linear_solver(settings.linear_solver,
-                                                        {settings.linear_solver_options})),
+        distribution_(distribute(system, initial, settings)),
+        newton_(system, make_backend(settings, distribution_)),
         state_(initial),
         t_(t0),
         sampler_(initial, t0) {
@@ -68,6 +107,19 @@ class ImexNewmarkIntegrator final : public Integrator {
                 system.implicit_forces_of(t0, initial, 0, 0, probe, none);
       runs_ = by_run_ ? newton_.independent_runs()
                       : std::vector<std::pair<std::size_t, std::size_t>>{{0, n}};
+      if (distributed()) {
+        // This rank's fibers: each its own run (block-tridiagonal solve), or one run of them all
+        // that the back-end solves together with the other ranks' (collective_).
+        const std::size_t first = distribution_.first, last = distribution_.last;
+        newton_.set_owned(first, last);
+        by_run_ = true;
+        collective_ = settings.linear_solver != "klu";
+        if (collective_) {
+          runs_ = {{first, last}};
+        } else {
+          std::erase_if(runs_, [&](const auto& r) { return r.first < first || r.second > last; });
+        }
+      }
       trial_bond_.reset(n);  // a run's evaluation writes only its own entries
       run_norm_.assign(runs_.size(), 0.0);
       run_powers_.assign(runs_.size(), ForcePowers{});
@@ -165,6 +217,18 @@ class ImexNewmarkIntegrator final : public Integrator {
   }
 
   void step(double h) {
+    if (distributed()) {
+      // Every rank holds the same state, so every rank chose the same step; a rank that did
+      // not (a state that drifted apart) would leave the others waiting in the next exchange.
+      std::array<double, 2> v{h, -h};
+      distribution_.ranks->max(v);
+      if (v[0] != -v[1])
+        throw IntegrationError(
+            fmt::format("imex: the MPI ranks disagree on the step at t = {:.9g} s ({:.9g} s to "
+                        "{:.9g} s): their states have drifted apart",
+                        t_, -v[1], v[0]),
+            t_);
+    }
     for (int halving = 0;; ++halving) {
       std::string failure;
       try {
@@ -245,15 +309,15 @@ class ImexNewmarkIntegrator final : public Integrator {
     return norm;
   }
 
-  /// One modified-Newton iteration of run g (runs_): the trial state of its corrections, the
-  /// bond forces there, the residual, the solve and the correction; records the run's
-  /// correction norm, its largest correction and its powers. Returns the first body with a
-  /// non-finite force, or -1 (the run then stays as it was). A run of all bodies (by_run_
-  /// false) runs its loops in parallel; the runs of fibers are each one thread's work.
-  std::ptrdiff_t iterate_run(double h, std::size_t g) {
+  /// The first half of a modified-Newton iteration of run g (runs_): the trial state of its
+  /// corrections, the bond forces there and the residual (in delta_); records the run's largest
+  /// correction and its powers. Returns the first body with a non-finite force, or -1 (the run
+  /// then stays as it was). A run of all bodies (by_run_ false) runs its loops in parallel; the
+  /// runs of fibers are each one thread's work.
+  std::ptrdiff_t evaluate_run(double h, std::size_t g) {
     const auto [first, last] = runs_[g];
     const double h2 = 0.25 * h * h;
-    double largest = 0.0, norm = 0.0;
+    double largest = 0.0;
     std::ptrdiff_t non_finite = -1;
     if (by_run_) {
       for (std::size_t i = first; i < last; ++i) trial_body(h, i);
@@ -263,8 +327,6 @@ class ImexNewmarkIntegrator final : public Integrator {
         if (l < 0.0) return static_cast<std::ptrdiff_t>(i);
         largest = std::max(largest, l);
       }
-      newton_.solve_run(delta_, first, last);
-      for (std::size_t i = first; i < last; ++i) norm = std::max(norm, correct(i));
     } else {
       const auto n = static_cast<std::ptrdiff_t>(last);
       trial_state(h);
@@ -278,14 +340,133 @@ class ImexNewmarkIntegrator final : public Integrator {
         largest = std::max(largest, l);
       }
       if (non_finite >= 0) return non_finite;
+    }
+    run_largest_[g] = largest;
+    return -1;
+  }
+
+  /// The second half: the solve of run g's residual and its correction; records the run's
+  /// correction norm. (Collective where collective_ is: every rank calls it.)
+  void correct_run(std::size_t g) {
+    const auto [first, last] = runs_[g];
+    double norm = 0.0;
+    if (by_run_) {
+      newton_.solve_run(delta_, first, last);
+      for (std::size_t i = first; i < last; ++i) norm = std::max(norm, correct(i));
+    } else {
+      const auto n = static_cast<std::ptrdiff_t>(last);
       newton_.solve(delta_);
 #pragma omp parallel for schedule(static) reduction(max : norm) if (n > 512)
       for (std::ptrdiff_t i = 0; i < n; ++i)
         norm = std::max(norm, correct(static_cast<std::size_t>(i)));
     }
     run_norm_[g] = norm;
-    run_largest_[g] = largest;
-    return -1;
+  }
+
+  /// One modified-Newton iteration of the active runs: returns the first body with a
+  /// non-finite force, or -1. A distributed run agrees on the outcome over the ranks: a failure
+  /// on any rank (a non-finite force, an exception) is thrown on every rank, recoverable
+  /// (RecoverableEvaluationError) where it was so on every rank that had one.
+  std::ptrdiff_t iterate_active_runs(double h) {
+    const auto count = static_cast<std::ptrdiff_t>(active_.size());
+    std::ptrdiff_t non_finite = -1;
+    std::exception_ptr error;
+    const auto capture = [&] {
+#pragma omp critical(imex_run_error)
+      if (!error) error = std::current_exception();
+    };
+    if (collective_) {
+      // The one run of this rank's bodies: the solve is collective, so the ranks agree on the
+      // evaluation first (a rank that stopped before the solve would leave the others in it).
+      try {
+        non_finite = evaluate_run(h, active_[0]);
+      } catch (...) {
+        capture();
+      }
+      agree_on(error, non_finite);
+      if (non_finite < 0) correct_run(active_[0]);
+      return non_finite;
+    }
+    if (count == 1 && !distributed()) {
+      // (the run of all bodies: its solve may throw, and no exception may leave a parallel
+      // region, even a serial one)
+      return iterate_run(h, active_[0]);
+    }
+#pragma omp parallel for schedule(dynamic, 4) reduction(max : non_finite) if (count > 16)
+    for (std::ptrdiff_t k = 0; k < count; ++k) {
+      try {
+        non_finite = std::max(non_finite, iterate_run(h, active_[k]));
+      } catch (...) {
+        capture();
+      }
+    }
+    if (distributed()) {
+      agree_on(error, non_finite);
+    } else if (error) {
+      std::rethrow_exception(error);
+    }
+    return non_finite;
+  }
+
+  std::ptrdiff_t iterate_run(double h, std::size_t g) {
+    const std::ptrdiff_t non_finite = evaluate_run(h, g);
+    if (non_finite < 0) correct_run(g);
+    return non_finite;
+  }
+
+  /// A distributed run's agreement on a failure: the largest non-finite body of all ranks, and
+  /// an exception of any rank thrown on all (see iterate_active_runs). One rank: rethrows.
+  void agree_on(const std::exception_ptr& error, std::ptrdiff_t& non_finite) const {
+    double severity = 0.0;
+    if (error) {
+      try {
+        std::rethrow_exception(error);
+      } catch (const RecoverableEvaluationError&) {
+        severity = 1.0;
+      } catch (...) {
+        severity = 2.0;
+      }
+    }
+    if (distributed()) {
+      std::array<double, 2> v{severity, static_cast<double>(non_finite)};
+      distribution_.ranks->max(v);
+      severity = v[0];
+      non_finite = static_cast<std::ptrdiff_t>(v[1]);
+    }
+    if (error) std::rethrow_exception(error);
+    if (severity >= 2.0) throw LinearSolverError("the bond solve failed on another MPI rank");
+    if (severity >= 1.0)
+      throw RecoverableEvaluationError("the bond evaluation failed on another MPI rank");
+  }
+
+  bool distributed() const {
+    return distribution_.ranks != nullptr;
+  }
+
+  /// A distributed run's bond forces of this rank's bodies (trial_bond_, from
+  /// implicit_forces_of) and their powers p, to every rank: p becomes the sum over the ranks.
+  void share_bond_forces(ForcePowers& p) {
+    const std::size_t n = state_.size();
+    exchange_.resize(6 * n);
+    for (std::size_t i = distribution_.first; i < distribution_.last; ++i)
+      for (int k = 0; k < 3; ++k) {
+        exchange_[6 * i + k] = trial_bond_.force[i][k];
+        exchange_[6 * i + 3 + k] = trial_bond_.torque[i][k];
+      }
+    distribution_.ranks->share(exchange_, distribution_.entries);
+    for (std::size_t i = 0; i < n; ++i)
+      for (int k = 0; k < 3; ++k) {
+        trial_bond_.force[i][k] = exchange_[6 * i + k];
+        trial_bond_.torque[i][k] = exchange_[6 * i + 3 + k];
+      }
+    sum_over_ranks(p);
+  }
+
+  void sum_over_ranks(ForcePowers& p) const {
+    if (!distributed()) return;
+    std::array<double, 3> v{p.dissipation, p.bond_dissipation, p.external};
+    distribution_.ranks->sum(v);
+    p = {v[0], v[1], v[2]};
   }
 
   bool try_step(double h) {
@@ -318,7 +499,24 @@ class ImexNewmarkIntegrator final : public Integrator {
       // corrections u = h^2/4 (F^b_n/m, a^b_n) are the step, and the bond forces at n+1 are
       // evaluated there, at the predicted velocities, as velocity Verlet takes them.
       trial_state(h, true);
-      system_.implicit_forces(t_ + h, trial_, trial_bond_);
+      if (distributed()) {
+        ForcePowers p;
+        std::exception_ptr error;
+        std::ptrdiff_t none = -1;
+        try {
+          system_.implicit_forces_of(t_ + h, trial_, distribution_.first, distribution_.last,
+                                     trial_bond_, p);
+        } catch (...) {
+          error = std::current_exception();
+        }
+        agree_on(error, none);
+        share_bond_forces(p);
+        trial_bond_.dissipation_power = p.dissipation;
+        trial_bond_.bond_dissipation_power = p.bond_dissipation;
+        trial_bond_.external_power = p.external;
+      } else {
+        system_.implicit_forces(t_ + h, trial_, trial_bond_);
+      }
       ++stats_.rhs_evaluations;
       ++stats_.explicit_bond_steps;
       std::ptrdiff_t non_finite = -1;
@@ -358,26 +556,8 @@ class ImexNewmarkIntegrator final : public Integrator {
       for (int it = 0; it < max_newton_iterations; ++it) {
         ++stats_.rhs_evaluations;
         ++stats_.newton_iterations;
-        stats_.newton_run_iterations += static_cast<std::int64_t>(active_.size());
-        const auto count = static_cast<std::ptrdiff_t>(active_.size());
-        std::ptrdiff_t non_finite = -1;
-        if (count == 1) {
-          // (the run of all bodies: its solve may throw, and no exception may leave a parallel
-          // region, even a serial one)
-          non_finite = iterate_run(h, active_[0]);
-        } else {
-          std::exception_ptr error;
-#pragma omp parallel for schedule(dynamic, 4) reduction(max : non_finite) if (count > 16)
-          for (std::ptrdiff_t k = 0; k < count; ++k) {
-            try {
-              non_finite = std::max(non_finite, iterate_run(h, active_[k]));
-            } catch (...) {
-#pragma omp critical(imex_run_error)
-              if (!error) error = std::current_exception();
-            }
-          }
-          if (error) std::rethrow_exception(error);
-        }
+        double active = static_cast<double>(active_.size());
+        const std::ptrdiff_t non_finite = iterate_active_runs(h);
         if (non_finite >= 0)
           throw RecoverableEvaluationError(
               fmt::format("non-finite bond force on body {}", non_finite));
@@ -385,9 +565,19 @@ class ImexNewmarkIntegrator final : public Integrator {
         for (std::size_t g = 0; g < runs; ++g) largest = std::max(largest, run_largest_[g]);
         // Convergence rate of the modified Newton iteration, kept across steps (as CVODE's
         // crate): the error left after a correction is about rate * |correction|.
-        if (it > 0) {
+        if (it > 0 && !collective_)
           for (const std::size_t g : active_)
             ratio = std::max(ratio, run_norm_[g] / run_previous_[g]);
+        if (distributed()) {
+          // Over all ranks: the largest correction, the rate, and (collective_) the norm of the
+          // one run that all ranks solve together.
+          std::array<double, 3> v{largest, ratio, collective_ ? run_norm_[0] : 0.0};
+          distribution_.ranks->max(v);
+          largest = v[0], ratio = v[1];
+          if (collective_) run_norm_[0] = v[2];
+        }
+        if (it > 0) {
+          if (collective_) ratio = run_norm_[0] / run_previous_[0];
           rate_ = std::max(0.3 * rate_, ratio);
         }
         // Converged: the error left is below rtol of the largest correction of all bodies (the
@@ -411,7 +601,15 @@ class ImexNewmarkIntegrator final : public Integrator {
           }
         }
         active_.resize(kept);
-        if (kept == 0) {
+        double still = static_cast<double>(kept);
+        if (distributed() && !collective_) {
+          // (each rank's own runs; the iteration goes on while any rank has one)
+          std::array<double, 3> v{active, still, diverging ? 1.0 : 0.0};
+          distribution_.ranks->sum(v);
+          active = v[0], still = v[1], diverging = v[2] > 0.0;
+        }
+        stats_.newton_run_iterations += static_cast<std::int64_t>(active);
+        if (still == 0.0) {
           converged = true;
           if (it >= 3) need_linearisation_ = true;  // slow: relinearise before the next step
           break;
@@ -451,6 +649,11 @@ class ImexNewmarkIntegrator final : public Integrator {
       powers.dissipation += p.dissipation;
       powers.bond_dissipation += p.bond_dissipation;
       powers.external += p.external;
+    }
+    if (distributed()) {
+      // Every rank's corrections of its own bodies, to all: each rank then holds the new state.
+      sum_over_ranks(powers);
+      distribution_.ranks->share(u_, distribution_.entries);
     }
     trial_bond_.dissipation_power = powers.dissipation;
     trial_bond_.bond_dissipation_power = powers.bond_dissipation;
@@ -532,6 +735,7 @@ class ImexNewmarkIntegrator final : public Integrator {
 
   MechanicalSystem& system_;
   IntegratorSettings settings_;
+  Distribution distribution_;
   BondNewtonMatrix newton_;
   State state_, trial_;
   double t_;
@@ -550,6 +754,10 @@ class ImexNewmarkIntegrator final : public Integrator {
   /// system evaluates a run's forces alone (by_run_), else one run of all bodies.
   std::vector<std::pair<std::size_t, std::size_t>> runs_;
   bool by_run_ = false;
+  /// Distributed with a back-end: the one run of this rank's bodies solves collectively, so
+  /// every rank iterates until all have converged (the norms are the largest over the ranks).
+  bool collective_ = false;
+  std::vector<double> exchange_;     ///< a distributed run's forces, 6 per body
   std::vector<std::size_t> active_;  ///< runs still iterating
   std::vector<double> run_norm_, run_previous_, run_largest_;
   std::vector<ForcePowers> run_powers_;

@@ -40,6 +40,7 @@
 #include <vector>
 
 #include "integrators/energy_ledger.hpp"
+#include "integrators/rank_group.hpp"
 #include "model/mechanical_system.hpp"
 
 namespace fiberdem {
@@ -82,6 +83,9 @@ struct IntegratorSettings {
   ExplicitStepPolicy step_policy;
   std::optional<int>
       order;  ///< cvode/ida: max BDF order (default 2); arkode: method order (default 3)
+  /// The ranks of a distributed run (rank_group.hpp), or null: this process alone. imex shares
+  /// the bond solve out over them; the other methods run on one rank.
+  std::shared_ptr<const RankGroup> ranks;
 };
 
 /// Resolves the defaults above for a given system.

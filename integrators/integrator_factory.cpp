@@ -100,6 +100,12 @@ std::unique_ptr<Integrator> make_integrator(const IntegratorSettings& settings,
                                             MechanicalSystem& system, const State& initial,
                                             double t0) {
   if (const IntegratorMethod* m = find_integrator_method(settings.method)) {
+    if (settings.ranks && settings.ranks->size() > 1 && settings.method != "imex")
+      throw std::invalid_argument(fmt::format(
+          "integrator.method = \"{}\" runs on one MPI rank; a run over {} ranks shares out the "
+          "bond solve of imex (the method for beds): set integrator.method = \"imex\", or start "
+          "the run without mpirun",
+          settings.method, settings.ranks->size()));
     // The step policy is the integrator's: the system's limits take it before the first step.
     system.set_explicit_step_policy(settings.step_policy);
     return m->make(system, initial, t0, settings);

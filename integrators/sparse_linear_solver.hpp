@@ -56,6 +56,11 @@ struct LinearSolverError : std::runtime_error {
 /// Back-end options: `[integrator.petsc] options` for PETSc ("-ksp_type gmres -pc_type ...").
 struct LinearSolverOptions {
   std::string options;
+  /// A distributed solve (a run over MPI ranks, integrators/rank_group.hpp): this rank's rows
+  /// [first_row, last_row) of the matrix and of every vector; the spans passed in stay full
+  /// length, and only these rows are read or written. Not distributed: all rows, one process.
+  bool distributed = false;
+  std::size_t first_row = 0, last_row = 0;
 };
 
 using SparseLinearSolverFactory =

@@ -13,6 +13,7 @@
 #include "bench/bench_command.hpp"
 #endif
 #ifdef FIBERDEM_HAVE_PETSC
+#include "integrators/petsc/mpi_rank_group.hpp"
 #include "integrators/petsc/petsc_backend.hpp"
 #endif
 
@@ -111,12 +112,20 @@ int main(int argc, char** argv) {
   // run, exit 2, never std::terminate.
   try {
     if ((*run_cmd || *pack_cmd) && fiberdem::launcher_rank().size > 1) {
-      // Every rank would run the whole case into the same output directory.
-      std::cerr << "fiberdem: error: " << (*run_cmd ? "run" : "pack")
-                << " runs on one MPI rank in this version (the distributed bond solve is not "
-                   "built yet); under mpirun, use `fiberdem sweep`, which shares its points out "
-                   "over the ranks, or start run without mpirun\n";
+      if (*pack_cmd) {
+        // Every rank would pack the whole bed into the same output directory.
+        std::cerr << "fiberdem: error: pack runs on one MPI rank; start it without mpirun (a "
+                     "run over ranks packs its bed on every rank alike)\n";
+        return 1;
+      }
+#ifdef FIBERDEM_HAVE_PETSC
+      // One bed over the ranks: the bond solve is shared out (integrators/rank_group.hpp).
+      fiberdem::set_process_ranks(fiberdem::make_mpi_rank_group());
+#else
+      std::cerr << "fiberdem: error: run over MPI ranks needs the PETSc back-end (MPI comes "
+                   "with it): apt-get install petsc-dev, then configure again\n";
       return 1;
+#endif
     }
     if (*run_cmd) return fiberdem::run_command(run);
     if (*pack_cmd) return fiberdem::pack_command(pack);

@@ -28,6 +28,8 @@ class OptionsScope {
   OptionsScope& operator=(const OptionsScope&) = delete;
 };
 
+constexpr std::size_t npos = static_cast<std::size_t>(-1);
+
 bool name_is(const char* name, std::initializer_list<const char*> names) {
   for (const char* n : names)
     if (std::string_view(name) == n) return true;
@@ -36,7 +38,13 @@ bool name_is(const char* name, std::initializer_list<const char*> names) {
 
 }  // namespace
 
-PetscKspSolver::PetscKspSolver(const LinearSolverOptions& options) {
+PetscKspSolver::PetscKspSolver(const LinearSolverOptions& options)
+    : distributed_(options.distributed),
+      first_row_(options.first_row),
+      last_row_(options.last_row) {
+  if (distributed_ && last_row_ < first_row_)
+    throw LinearSolverError(
+        "PETSc back-end: a distributed solve with its last row before its first");
   try {
     configure(options);
   } catch (const LinearSolverError& e) {
@@ -56,7 +64,7 @@ void PetscKspSolver::configure(const LinearSolverOptions& options) {
     check_petsc(PetscOptionsInsertString(options_, environment),
                 "PetscOptionsInsertString (PETSC_OPTIONS)");
   const OptionsScope scope(options_);
-  check_petsc(KSPCreate(PETSC_COMM_SELF, &ksp_), "KSPCreate");
+  check_petsc(KSPCreate(communicator(), &ksp_), "KSPCreate");
   check_petsc(KSPSetFromOptions(ksp_), "KSPSetFromOptions");
   // Right preconditioning and the unpreconditioned norm, so that the tolerance bounds the true
   // residual, where the method allows it and the options did not choose otherwise.
@@ -123,43 +131,71 @@ void PetscKspSolver::set_pattern(std::size_t n, std::span<const std::int64_t> co
         "indices",
         n, row_indices.size()));
   n_ = n;
-  // CSC -> CSR: count per row, then place column by column (rows within a column ascend, so
-  // columns within a row do too).
-  row_starts_.assign(n + 1, 0);
-  for (const std::int64_t r : row_indices) ++row_starts_[static_cast<std::size_t>(r) + 1];
-  for (std::size_t i = 0; i < n; ++i) row_starts_[i + 1] += row_starts_[i];
+  if (!distributed_) first_row_ = 0, last_row_ = n;
+  if (last_row_ > n) throw LinearSolverError("PETSc back-end: this rank's rows exceed the matrix");
+  // CSC -> CSR of this rank's rows: count per row, then place column by column (rows within a
+  // column ascend, so columns within a row do too).
+  const std::size_t m = last_row_ - first_row_;
+  const auto own = [&](std::int64_t r) {
+    return static_cast<std::size_t>(r) >= first_row_ && static_cast<std::size_t>(r) < last_row_;
+  };
+  row_starts_.assign(m + 1, 0);
+  for (const std::int64_t r : row_indices)
+    if (own(r)) ++row_starts_[static_cast<std::size_t>(r) - first_row_ + 1];
+  for (std::size_t i = 0; i < m; ++i) row_starts_[i + 1] += row_starts_[i];
   std::vector<PetscInt> next(row_starts_.begin(), row_starts_.end() - 1);
-  columns_.resize(row_indices.size());
-  csr_of_csc_.resize(row_indices.size());
+  columns_.resize(static_cast<std::size_t>(row_starts_[m]));
+  csr_of_csc_.assign(row_indices.size(), npos);
   for (std::size_t c = 0; c < n; ++c)
     for (auto k = static_cast<std::size_t>(column_starts[c]);
          k < static_cast<std::size_t>(column_starts[c + 1]); ++k) {
-      const auto at = static_cast<std::size_t>(next[static_cast<std::size_t>(row_indices[k])]++);
+      if (!own(row_indices[k])) continue;
+      const auto row = static_cast<std::size_t>(row_indices[k]) - first_row_;
+      const auto at = static_cast<std::size_t>(next[row]++);
       columns_[at] = static_cast<PetscInt>(c);
       csr_of_csc_[k] = at;
     }
-  values_.assign(row_indices.size(), 0.0);
-  const auto size = static_cast<PetscInt>(n);
+  values_.assign(columns_.size(), 0.0);
+  const auto size = static_cast<PetscInt>(n), local = static_cast<PetscInt>(m);
+  if (distributed_) {
+    check_petsc(
+        MatCreateMPIAIJWithArrays(PETSC_COMM_WORLD, local, local, size, size, row_starts_.data(),
+                                  columns_.data(), values_.data(), &matrix_),
+        "MatCreateMPIAIJWithArrays");
+    for (Vec* v : {&b_, &x_, &weights_})
+      check_petsc(VecCreateMPIWithArray(PETSC_COMM_WORLD, 1, local, size, nullptr, v),
+                  "VecCreateMPIWithArray");
+    for (Vec* v : {&work_, &residual_vector_})
+      check_petsc(VecCreateMPI(PETSC_COMM_WORLD, local, size, v), "VecCreateMPI");
+    return;
+  }
   check_petsc(MatCreateSeqAIJWithArrays(PETSC_COMM_SELF, size, size, row_starts_.data(),
                                         columns_.data(), values_.data(), &matrix_),
               "MatCreateSeqAIJWithArrays");
-  check_petsc(VecCreateSeqWithArray(PETSC_COMM_SELF, 1, size, nullptr, &b_),
-              "VecCreateSeqWithArray");
-  check_petsc(VecCreateSeqWithArray(PETSC_COMM_SELF, 1, size, nullptr, &x_),
-              "VecCreateSeqWithArray");
-  check_petsc(VecCreateSeqWithArray(PETSC_COMM_SELF, 1, size, nullptr, &weights_),
-              "VecCreateSeqWithArray");
-  check_petsc(VecCreateSeq(PETSC_COMM_SELF, size, &work_), "VecCreateSeq");
-  check_petsc(VecCreateSeq(PETSC_COMM_SELF, size, &residual_vector_), "VecCreateSeq");
+  for (Vec* v : {&b_, &x_, &weights_})
+    check_petsc(VecCreateSeqWithArray(PETSC_COMM_SELF, 1, size, nullptr, v),
+                "VecCreateSeqWithArray");
+  for (Vec* v : {&work_, &residual_vector_})
+    check_petsc(VecCreateSeq(PETSC_COMM_SELF, size, v), "VecCreateSeq");
 }
 
 void PetscKspSolver::setup(std::span<const double> values) {
-  if (!matrix_ || values.size() != values_.size())
+  if (!matrix_ || values.size() != csr_of_csc_.size())
     throw LinearSolverError("PETSc back-end: setup before set_pattern, or values of another size");
-  for (std::size_t k = 0; k < values.size(); ++k) values_[csr_of_csc_[k]] = values[k];
-  // The arrays are the matrix's own: assembly marks the values as changed for the preconditioner.
-  check_petsc(MatAssemblyBegin(matrix_, MAT_FINAL_ASSEMBLY), "MatAssemblyBegin");
-  check_petsc(MatAssemblyEnd(matrix_, MAT_FINAL_ASSEMBLY), "MatAssemblyEnd");
+  for (std::size_t k = 0; k < values.size(); ++k)
+    if (csr_of_csc_[k] != npos) values_[csr_of_csc_[k]] = values[k];
+  if (distributed_) {
+    const auto size = static_cast<PetscInt>(n_);
+    const auto local = static_cast<PetscInt>(last_row_ - first_row_);
+    check_petsc(MatUpdateMPIAIJWithArrays(matrix_, local, local, size, size, row_starts_.data(),
+                                          columns_.data(), values_.data()),
+                "MatUpdateMPIAIJWithArrays");
+  } else {
+    // The arrays are the matrix's own: assembly marks the values as changed for the
+    // preconditioner.
+    check_petsc(MatAssemblyBegin(matrix_, MAT_FINAL_ASSEMBLY), "MatAssemblyBegin");
+    check_petsc(MatAssemblyEnd(matrix_, MAT_FINAL_ASSEMBLY), "MatAssemblyEnd");
+  }
   const OptionsScope scope(options_);
   check_petsc(KSPSetOperators(ksp_, matrix_, matrix_), "KSPSetOperators");
   check_petsc(KSPSetUp(ksp_), "KSPSetUp");
@@ -175,9 +211,10 @@ bool PetscKspSolver::solve(std::span<const double> b, std::span<double> x, doubl
   const double absolute = tolerance > 0.0 && !weighted ? tolerance : 1e-50;
   check_petsc(KSPSetTolerances(ksp_, relative_tolerance_, absolute, PETSC_DEFAULT, PETSC_DEFAULT),
               "KSPSetTolerances");
-  check_petsc(VecPlaceArray(b_, b.data()), "VecPlaceArray");
-  check_petsc(VecPlaceArray(x_, x.data()), "VecPlaceArray");
-  if (weighted) check_petsc(VecPlaceArray(weights_, weights.data()), "VecPlaceArray");
+  // (this rank's rows of the full-length spans)
+  check_petsc(VecPlaceArray(b_, b.data() + first_row_), "VecPlaceArray");
+  check_petsc(VecPlaceArray(x_, x.data() + first_row_), "VecPlaceArray");
+  if (weighted) check_petsc(VecPlaceArray(weights_, weights.data() + first_row_), "VecPlaceArray");
   check_petsc(VecSet(x_, 0.0), "VecSet");  // the initial guess is zero: make the vector so
   const PetscErrorCode solved = KSPSolve(ksp_, b_, x_);
   VecResetArray(b_);

@@ -1,6 +1,8 @@
 #pragma once
 /// The PETSc back-end of integrator.linear_solver = "petsc": a KSP (Krylov method and
-/// preconditioner) on the Newton matrix, serial (PETSC_COMM_SELF).
+/// preconditioner) on the Newton matrix: serial (PETSC_COMM_SELF), or distributed over the ranks
+/// of a run (PETSC_COMM_WORLD; LinearSolverOptions::distributed): an MPIAIJ matrix and parallel
+/// vectors, each rank holding its own rows.
 ///
 /// Default: GMRES, right-preconditioned, converging on the unpreconditioned residual (the norm
 /// SUNDIALS' tolerance bounds), with block Jacobi and ILU(0) in each block. Why: the bond Newton
@@ -43,6 +45,7 @@ class PetscKspSolver final : public SparseLinearSolver {
 
  private:
   void configure(const LinearSolverOptions& options);
+  MPI_Comm communicator() const { return distributed_ ? PETSC_COMM_WORLD : PETSC_COMM_SELF; }
   /// Destroys what exists of the PETSc objects (null handles are skipped).
   void release();
   /// PETSc's default test (relative tolerance, divergence, iteration limit), then, with weights,
@@ -58,7 +61,11 @@ class PetscKspSolver final : public SparseLinearSolver {
   void* default_test_ = nullptr;     ///< KSPConvergedDefault's context
   double weighted_tolerance_ = 0.0;  ///< of the current solve; 0: no weighted test
   std::size_t n_ = 0;
-  // The matrix in CSR (PETSc's AIJ), on these arrays; csr_of_csc_[k]: where CSC value k goes.
+  bool distributed_ = false;
+  std::size_t first_row_ = 0, last_row_ = 0;  ///< this rank's rows (all where not distributed)
+  // The matrix in CSR (PETSc's AIJ) of this rank's rows, on these arrays (the serial matrix's
+  // own; the distributed one copies them); csr_of_csc_[k]: where CSC value k goes, or npos
+  // for a row of another rank.
   std::vector<PetscInt> row_starts_, columns_;
   std::vector<PetscScalar> values_;
   std::vector<std::size_t> csr_of_csc_;

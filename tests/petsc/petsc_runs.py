@@ -1,8 +1,7 @@
 #!/usr/bin/env python3
 """The PETSc back-end and MPI through the executable: a run with linear_solver = "petsc", the
-same under `mpirun -np 1`, the refusal of `run` on two ranks, a linear solver that cannot
-converge (exit 2, message, checkpoint, earlier results untouched) and bad PETSc options (exit 1,
-nothing written).
+same under `mpirun -np 1`, a linear solver that cannot converge (exit 2, message, checkpoint, earlier results untouched) and bad PETSc options (exit 1,
+nothing written). Runs over two ranks: distributed_runs.py.
 
 Usage: petsc_runs.py FIBERDEM SOURCE_DIR WORK_DIR
 """
@@ -53,10 +52,6 @@ if shutil.which("mpirun"):
     if r.returncode == 0 and good.exists():
         same = (one / "timeseries.csv").read_bytes() == (good / "timeseries.csv").read_bytes()
         expect(same, "and gives the run without mpirun, bit for bit")
-    two = work / "two-ranks"
-    r = run(two, launcher=("mpirun", "-np", "2"))
-    expect(r.returncode != 0 and "runs on one MPI rank" in r.stderr and not two.exists(),
-           "run on two ranks is refused, with the reason, and writes nothing")
 else:
     print("skip mpirun is not installed")
 

@@ -4,6 +4,7 @@
 
 #include <Eigen/Dense>
 
+#include <cmath>
 #include <cstdlib>
 #include <random>
 #include <string>
@@ -90,6 +91,37 @@ TEST(PetscKsp, DefaultSolvesAFiberMatrixExactlyInOneIteration) {
   ASSERT_TRUE(s.solve(b, x, 0.0));
   EXPECT_LT(residual_norm(scaled, b, x), 1e-9);
   EXPECT_EQ(s.iterations(), 2);
+}
+
+// The distributed back-end (an MPIAIJ matrix and parallel vectors on PETSC_COMM_WORLD), here on
+// the one rank of the test: its rows are all rows, and it solves as the serial one. (Two ranks:
+// tests/petsc/distributed_runs.py.) Its rows are read from and written to the full-length spans
+// at their place, nothing else.
+TEST(PetscKsp, TheDistributedBackEndOnOneRankSolvesAsTheSerialOne) {
+  const CscMatrix m = block_tridiagonal(20, 1.05, 3);
+  LinearSolverOptions options;
+  options.distributed = true;
+  options.first_row = 0;
+  options.last_row = m.n;
+  PetscKspSolver distributed(options), serial({""});
+  load(distributed, m);
+  load(serial, m);
+  const std::vector<double> b = random_vector(m.n, 4);
+  std::vector<double> x(m.n), y(m.n);
+  ASSERT_TRUE(distributed.solve(b, x, 0.0)) << distributed.last_failure();
+  ASSERT_TRUE(serial.solve(b, y, 0.0));
+  for (std::size_t k = 0; k < m.n; ++k) EXPECT_NEAR(x[k], y[k], 1e-12 * (1.0 + std::abs(y[k])));
+  EXPECT_EQ(distributed.iterations(), 1);
+  EXPECT_LT(residual_norm(m, b, x), 1e-9);
+  // Rows that are not this rank's: refused at construction when out of order, at the pattern
+  // when beyond the matrix.
+  LinearSolverOptions backwards = options;
+  backwards.first_row = 12, backwards.last_row = 6;
+  EXPECT_THROW(PetscKspSolver{backwards}, LinearSolverError);
+  LinearSolverOptions beyond = options;
+  beyond.last_row = m.n + 6;
+  PetscKspSolver too_many(beyond);
+  EXPECT_THROW(too_many.set_pattern(m.n, m.starts, m.rows), LinearSolverError);
 }
 
 TEST(PetscKsp, AnAbsoluteToleranceBoundsTheTrueResidual) {
