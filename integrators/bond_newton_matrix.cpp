@@ -166,9 +166,11 @@ int BondNewtonMatrix::block_index(std::size_t i, std::size_t j) const {
 void BondNewtonMatrix::linearise(double t, const State& s) {
   ++linearisations_;
   for (Block& b : blocks_) b.stiffness.setZero(), b.damping.setZero();
-  std::vector<LinearisationBlock> analytic;
-  if (system_.implicit_linearisation(t, s, analytic)) {
-    for (const LinearisationBlock& l : analytic) {
+  // (analytic_ keeps its capacity: the blocks of a large bed are hundreds of MB, whose fresh
+  // pages cost more to clear than the linearisation itself)
+  if (system_.implicit_linearisation(t, s, analytic_)) {
+    for (const LinearisationBlock& l : analytic_) {
+      if (l.row < owned_first_ || l.row >= owned_last_) continue;  // another rank's
       const int k = block_index(l.row, l.col);
       if (k < 0) throw std::logic_error("imex: linearisation block outside the bond pattern");
       blocks_[k].stiffness += l.stiffness;
@@ -245,9 +247,11 @@ void BondNewtonMatrix::set_owned(std::size_t first, std::size_t last) {
 void BondNewtonMatrix::factorise(const State& s, double c_damping, double c_stiffness) {
   const auto& inertia = system_.inertia();
   const auto owned = [&](std::size_t i) { return i >= owned_first_ && i < owned_last_; };
-  std::vector<Mat6> projector(bodies_);
-  for (std::size_t i = owned_first_; i < owned_last_; ++i)
-    projector[i] = motion_projector(inertia[i]);
+  if (projectors_.empty()) {
+    projectors_.resize(bodies_);
+    for (std::size_t i = 0; i < bodies_; ++i) projectors_[i] = motion_projector(inertia[i]);
+  }
+  const std::vector<Mat6>& projector = projectors_;
   for (std::size_t k = 0; k < blocks_.size(); ++k) {
     const Block& b = blocks_[k];
     // (owned rows couple to owned columns only: the owned bodies are whole runs)

@@ -97,6 +97,9 @@ class BondNewtonMatrix {
     Eigen::Matrix<double, 6, 6> stiffness, damping;
   };
   std::vector<Block> blocks_;
+  std::vector<LinearisationBlock>
+      analytic_;                  ///< the system's linearisation (kept for its capacity)
+  std::vector<Mat6> projectors_;  ///< of each body's motions (made at the first use)
   std::vector<int> colour_;
   int colours_ = 0;
   // CSC pattern of S (6N x 6N) and, for each block, the value position of its (0, 0) entry per
