@@ -493,6 +493,23 @@ int print_colliding_bed(const CollidingBedOptions& options_in) {
       return 2;
     }
   }
+  if (const char* b = std::getenv("FIBERDEM_BENCH_MODULI"); b && *b) {
+    options.bond_moduli.clear();
+    for (const std::string& item : split_list(b)) {
+      char* end = nullptr;
+      const double eb = std::strtod(item.c_str(), &end);
+      if (*end != '\0' || !(eb > 0.0) || !std::isfinite(eb)) {
+        fmt::print(stderr, "colliding_bed: FIBERDEM_BENCH_MODULI: '{}' is not a modulus in Pa\n",
+                   item);
+        return 2;
+      }
+      options.bond_moduli.push_back(eb);
+    }
+    if (options.bond_moduli.empty()) {
+      fmt::print(stderr, "colliding_bed: FIBERDEM_BENCH_MODULI names no modulus\n");
+      return 2;
+    }
+  }
   if (const char* l = std::getenv("FIBERDEM_BENCH_LAMMPS"); l && *l)
     options.lammps = std::string(l) == "none" ? std::string() : std::string(l);
   if (const char* l = std::getenv("FIBERDEM_BENCH_LAMMPS_INPUT"); l && *l) options.lammps_input = l;
