@@ -1,11 +1,13 @@
 #include "app/restart.hpp"
 
 #include <fmt/format.h>
+#include <array>
 #include <iostream>
 #include <system_error>
 
 #include "app/interrupt.hpp"
 #include "app/spec_json.hpp"
+#include "integrators/rank_group.hpp"
 
 namespace fiberdem {
 
@@ -63,7 +65,14 @@ void set_checkpoint_options(RunOptions& run, const CaseSpec& spec, const OutputD
                             const RestartSource* restart) {
   run.checkpoint_file = out.staging() / "checkpoint.json";
   run.checkpoint_interval = spec.run.checkpoint_interval;
-  run.stop_requested = [] { return InterruptGuard::requested(); };
+  run.stop_requested = [ranks = process_ranks()] {
+    if (!ranks || ranks->size() < 2) return InterruptGuard::requested();
+    // A distributed run stops when any rank got the signal, all at the same output sample (a
+    // rank that stopped alone would leave the others waiting in the next exchange).
+    std::array<double, 1> any{InterruptGuard::requested() ? 1.0 : 0.0};
+    ranks->max(any);
+    return any[0] > 0.0;
+  };
   if (restart) run.restart = &restart->checkpoint;
 }
 
