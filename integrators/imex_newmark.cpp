@@ -20,8 +20,10 @@ constexpr double inf = std::numeric_limits<double>::infinity();
 
 /// A factorised step is kept while the allowed step stays within [it, it / (1 - hysteresis)]:
 /// the contact limit moves a little every step, and a refactorisation for each move would cost
-/// more than the slightly shorter step.
-constexpr double step_hysteresis = 0.2;
+/// more than the slightly shorter step. Measured on the colliding bed (bench/, E_b = 1e10, 5 ms):
+/// 0.2 took 3,243 steps with 48 factorisations, 0.05 2,956 with 73 (7 % less wall time), 0.02
+/// 2,919 with 110 (no faster).
+constexpr double step_hysteresis = 0.05;
 constexpr int max_newton_iterations = 8;
 constexpr int max_step_halvings = 6;
 
