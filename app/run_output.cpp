@@ -2,8 +2,10 @@
 
 #include "app/json_files.hpp"
 #include "app/spec_json.hpp"
+#include "integrators/rank_group.hpp"
 
 #include <fmt/format.h>
+#include <omp.h>
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -91,6 +93,9 @@ void write_summary_json(const std::filesystem::path& file, const CaseSpec& spec,
                          {"min", finite_or_null(c.min())}};
   j["solver_statistics"] = solver_statistics_json(r.stats);
   j["wall_time_s"] = r.wall_time;
+  const auto ranks = process_ranks();
+  j["parallel"] = {{"mpi_ranks", ranks ? ranks->size() : 1},
+                   {"threads_per_rank", omp_get_max_threads()}};
   j["final_time_s"] = r.final_time;
   j["max_quaternion_norm_drift"] = r.max_quaternion_drift;
   j["energy_scale_J"] = r.energy_scale;

@@ -41,7 +41,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
 
   fiberdem::RunCommandOptions run;
-  auto* run_cmd = app.add_subcommand("run", "Run a TOML case; results go to [output] dir");
+  auto* run_cmd = app.add_subcommand(
+      "run", "Run a TOML case; results go to [output] dir (under mpirun: one bed over the ranks)");
   run_cmd->add_option("case", run.case_path, "Case file (TOML), or a run's summary.json")
       ->required()
       ->check(CLI::ExistingFile);

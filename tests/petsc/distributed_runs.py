@@ -12,6 +12,7 @@ fibers, ball, load cells):
 
 Usage: distributed_runs.py FIBERDEM SOURCE_DIR WORK_DIR
 """
+import json
 import os
 import shutil
 import subprocess
@@ -88,6 +89,9 @@ for label, sets in [("default", []),
         expect(same, f"{label}: 2 ranks give the 1-rank timeseries bit for bit")
         expect(r2.stderr.count("[fiberdem] done in") == 1 and r2.stderr.count("impact on a bed") == 1,
                f"{label}: one set of progress lines (rank 0's)")
+        ranks = [json.loads((d / "summary.json").read_text())["parallel"]["mpi_ranks"]
+                 for d in (one, two)]
+        expect(ranks == [1, 2], f"{label}: the summaries say how many ranks ran ({ranks})")
         expect(sorted(p.name for p in work.iterdir() if p.name.startswith("two-"))
                == sorted(f"two-{k}" for k in range(len(sets) + 1)),
                f"{label}: one output folder, no staging or failed folder")
