@@ -32,6 +32,9 @@ class PrivateOutput {
     if (!ranks || ranks->rank() == 0) return;
     dir_ = std::filesystem::temp_directory_path() /
            fmt::format("fiberdem-rank{}-{}", ranks->rank(), static_cast<long>(::getpid()));
+    // (made here, while this rank's errors still show: a rank that stopped without a word
+    // would leave only mpirun's report of its exit code)
+    std::filesystem::create_directories(dir_);
     spec.output.dir = dir_.string();
     spec.output.vtk = false;
     options.quiet = true;
