@@ -279,8 +279,7 @@ int impact_run(const CaseSpec& spec, const RunCommandOptions& options,
     write_chain_csv(staging / "chain.csv", *model.system, recorder.pre_impact().state, before,
                     peak);
     if (vtk) vtk->finish();
-    const bool writes = !process_ranks() || process_ranks()->rank() == 0;  // (run_command.cpp)
-    if (completed && writes)
+    if (completed && options.plots)
       run_analysis_script("plot_impact.py", {staging.string()}, options.quiet);
   });
   if (code == 0 && !options.quiet) {

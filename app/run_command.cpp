@@ -38,6 +38,7 @@ class PrivateOutput {
     spec.output.dir = dir_.string();
     spec.output.vtk = false;
     options.quiet = true;
+    options.plots = false;
     // (rank 0 prints the same warnings and errors: every rank computes the same run)
     saved_ = std::cerr.rdbuf(nullptr);
   }

@@ -13,6 +13,7 @@ struct RunCommandOptions {
   bool quiet = false;    ///< no progress lines
   std::string restart;   ///< checkpoint to continue from (app/checkpoint.hpp), or empty
   bool dry_run = false;  ///< validate and print the resolved case with estimates, run nothing
+  bool plots = true;     ///< run the plotting script after a completed run (not on MPI ranks > 0)
 };
 
 /// Returns the process exit code: 0 on success, 1 for bad input, 2 for a solver failure or
