@@ -338,8 +338,8 @@ SimulationResult simulate(const CaseSpec& spec, BuiltModel& model, const RunOpti
         last_good.reason = "failed";
         break;
       }
-      result.critical_steps.contact =
-          std::min(result.critical_steps.contact, model.contacts->step_limit(integrator->state()));
+      result.critical_steps.contact = std::min(
+          result.critical_steps.contact, model.contacts->unclipped_step_limit(integrator->state()));
     }
     result.max_quaternion_drift =
         std::max(result.max_quaternion_drift, quaternion_drift(integrator->state()));

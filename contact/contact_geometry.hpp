@@ -122,6 +122,9 @@ inline constexpr int max_contact_points = 3;
 struct ContactPoints {
   std::array<ContactPoint, max_contact_points> point;
   int count = 0;
+  /// m, count 0: a lower bound on the gap between the surfaces that the narrow phase found on
+  /// the way (0 where it found none), which spares the step limit a gap of its own
+  double separation = 0.0;
   void add(const ContactGeometry& g, double share, int slot) { point[count++] = {g, share, slot}; }
 };
 

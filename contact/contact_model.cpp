@@ -156,6 +156,7 @@ void ContactModel::prepare_configuration(const State& s, int threads) const {
     c.capsules.resize(bodies);
     c.first.resize(n);
     c.count.resize(n);
+    c.separation.resize(n);
   }
   for (std::vector<std::uint8_t>& touched : c.touched) touched.resize(bodies);
   if (c.chunks.size() < chunks) c.chunks.resize(chunks);
@@ -199,6 +200,7 @@ ContactModel::PassView ContactModel::configure(const State& s, int id, int team,
         const ContactPoints points = touching_points(ctx, pairs[k], s, c.capsules);
         c.first[k] = static_cast<int>(list.size());
         c.count[k] = static_cast<std::uint8_t>(points.count);
+        c.separation[k] = points.separation;
         if (points.count == 0) continue;
         for (int m = 0; m < points.count; ++m)
           list.push_back({points.point[m], static_cast<int>(k)});
@@ -528,7 +530,7 @@ void ContactModel::commit_step(double t, double /*dt*/, const State& s) {
   // ask next.
   std::lock_guard lock(mutex_.m);
   CommitTarget target{&next_records_, &first_record_, &record_count_, &limit_state_};
-  limit_ = limit_pass(t, s, &target);
+  limit_ = limit_pass(t, s, &target, policy_.ceiling);
   records_.swap(next_records_);
   std::size_t active = 0;
   for (std::size_t ch = 0; ch < chunk_count(list_.size()); ++ch)
@@ -562,19 +564,49 @@ void ContactModel::set_step_policy(const ExplicitStepPolicy& policy) {
 double ContactModel::step_limit(const State& s) const {
   std::lock_guard lock(mutex_.m);
   if (limit_valid_ && same_as_limit_state(s)) return limit_;
-  return limit_pass(0.0, s, nullptr);
+  return limit_pass(0.0, s, nullptr, policy_.ceiling);
 }
 
-double ContactModel::approach_limit(const ContactPair& pair, const State& s, double limit) const {
+double ContactModel::unclipped_step_limit(const State& s) const {
+  std::lock_guard lock(mutex_.m);
+  if (limit_valid_ && limit_ < policy_.ceiling && same_as_limit_state(s)) return limit_;
+  return limit_pass(0.0, s, nullptr, inf);
+}
+
+double ContactModel::approach_limit(const ContactPair& pair, double separation, const State& s,
+                                    double limit) const {
   // Not touching yet: a pair that may close within the step must not jump deep into contact.
-  // The gap uses bounding spheres (an underestimate, so the limit errs on the safe side), and
-  // the Hertz time a rough R*.
-  PairGap gap = pair_gap(context(), pair, s);
-  // A pair within the skin closes at least at the floor speed (ContactSettings).
-  if (settings_.min_normal_speed > 0.0 && gap.gap < settings_.skin)
-    gap.closing = std::max(gap.closing, settings_.min_normal_speed);
+  // It cannot close before its gap has halved at its closing speed (travel). Three gaps, the
+  // cheap ones first: a pair whose bounding spheres are apart and do not close within the step
+  // is let go (most pairs); so is one whose narrow-phase separation (a lower bound on its
+  // surface gap) does not close within the step at the largest speed any of its points may
+  // have, |v_b - v_a| + each element's spin times its reach; the others are measured by their
+  // surfaces (surface_gap(): exact, with a closing-speed bound along the gap's normal). A pair
+  // that may close takes fraction x the Hertz time at that speed, with a rough R*. (Bounding
+  // spheres alone took the steps of the 300-fiber bed of bench/colliding_bed 1.3 times shorter
+  // than needed: two elements side by side overlap theirs, so every neighbour counted as
+  // closing.)
+  const auto floored = [&](PairGap g) {
+    // A pair within the skin closes at least at the floor speed (ContactSettings).
+    if (settings_.min_normal_speed > 0.0 && g.gap < settings_.skin)
+      g.closing = std::max(g.closing, settings_.min_normal_speed);
+    return g;
+  };
+  const PairGap bound = floored(pair_gap(context(), pair, s));
+  const double travel_bound =
+      bound.closing > 0.0 ? 0.5 * std::max(bound.gap, 0.0) / bound.closing : inf;
+  if (bound.gap > 0.0 && travel_bound >= limit) return limit;
+  if (separation > 0.0) {
+    const auto spin = [&](int i) {
+      return i < 0 ? 0.0 : s.w[i].norm() * axis_reach(shapes_[static_cast<std::size_t>(i)]);
+    };
+    const Vec3 va = pair.a < 0 ? Vec3::Zero() : s.v[pair.a];
+    const double fastest = (s.v[pair.b] - va).norm() + spin(pair.a) + spin(pair.b);
+    if (0.5 * separation >= limit * fastest) return limit;
+  }
+  const PairGap gap = floored(surface_gap(context(), pair, s, configuration_.capsules));
   if (!(gap.closing > 0.0)) return limit;
-  const double travel = 0.5 * std::max(gap.gap, 0.0) / gap.closing;
+  const double travel = std::max(travel_bound, 0.5 * std::max(gap.gap, 0.0) / gap.closing);
   if (travel >= limit) return limit;  // max(resolved, travel) cannot lower it
   const ContactShape& sb = shapes_[pair.b];
   const int mat_a = pair.a < 0 ? walls_[-1 - pair.a].material : shapes_[pair.a].material;
@@ -590,7 +622,8 @@ double ContactModel::approach_limit(const ContactPair& pair, const State& s, dou
   return std::min(limit, std::max(resolved, travel));
 }
 
-double ContactModel::limit_pass(double t, const State& s, CommitTarget* commit) const {
+double ContactModel::limit_pass(double t, const State& s, CommitTarget* commit,
+                                double ceiling) const {
   const Configuration& c = configuration_;
   const std::vector<ContactPair>& pairs = list_.pairs();
   const std::size_t bodies = s.size(), n = pairs.size();
@@ -610,7 +643,7 @@ double ContactModel::limit_pass(double t, const State& s, CommitTarget* commit) 
 #pragma omp parallel num_threads(threads) if (threads > 1)
   {
     const int id = omp_get_thread_num(), team = omp_get_num_threads();
-    LimitPart part{inf, 0.0, 0.0, false};
+    LimitPart part{ceiling, 0.0, 0.0, false};
     // No body may cross more than half the skin in one step, or the Verlet list could miss a
     // pair. (First: a low bound early spares approach_limit() most Hertz times.)
     const auto [b0, b1] = part_range(bodies, id, team);
@@ -650,7 +683,7 @@ double ContactModel::limit_pass(double t, const State& s, CommitTarget* commit) 
       // The chunk's pairs that do not touch.
       const auto [k0, k1] = chunk_range(n, ch);
       for (std::size_t k = k0; k < k1; ++k)
-        if (c.count[k] == 0) part.limit = approach_limit(pairs[k], s, part.limit);
+        if (c.count[k] == 0) part.limit = approach_limit(pairs[k], c.separation[k], s, part.limit);
     });
     if (id == 0) {
       view = v;
@@ -696,7 +729,7 @@ double ContactModel::limit_pass(double t, const State& s, CommitTarget* commit) 
     limit_parts_[id] = part;
   }
   finish_configuration(view);
-  double limit = inf, w2 = 0.0, g = 0.0;
+  double limit = ceiling, w2 = 0.0, g = 0.0;
   bool rebuild = false;
   for (int l = 0; l < team_size; ++l) {
     const LimitPart& part = limit_parts_[l];

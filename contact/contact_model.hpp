@@ -153,6 +153,8 @@ class ContactModel final : public ExplicitForceModel {
   void add_forces(double t, const State& s, Forces& out) const override;
   void commit_step(double t, double dt, const State& s) override;
   double step_limit(const State& s) const override;
+  /// step_limit() without the policy's ceiling: the contacts' own limit at s, for reports.
+  double unclipped_step_limit(const State& s) const;
   /// The fractions of the contact time scales a step may take (ExplicitStepPolicy, from the
   /// integrator's settings); the committed limit is recomputed at the next step_limit().
   void set_step_policy(const ExplicitStepPolicy& policy) override;
@@ -218,6 +220,7 @@ class ContactModel final : public ExplicitForceModel {
     std::vector<Capsule> capsules;
     std::vector<int> first;
     std::vector<std::uint8_t> count;
+    std::vector<double> separation;  ///< of pairs that do not touch (ContactPoints), m
     std::vector<ThreadList<Touching>> chunks;
     /// per body: in a touching pair; touched[current] is the configuration's, the other one
     /// the next pass's draft
@@ -278,7 +281,9 @@ class ContactModel final : public ExplicitForceModel {
   void configure_alone(const State& s) const;
   Evaluated evaluate(const Touching& tp, double t, const State& s, bool history) const;
   /// min(limit, step limit of a pair that is not touching: it may close within the step).
-  double approach_limit(const ContactPair& pair, const State& s, double limit) const;
+  /// separation: the narrow phase's lower bound on the pair's surface gap (ContactPoints).
+  double approach_limit(const ContactPair& pair, double separation, const State& s,
+                        double limit) const;
   /// What commit_step() takes from limit_pass() besides the limit.
   struct CommitTarget {
     std::vector<ThreadList<Record>>* records;  ///< per chunk of the list, by point
@@ -290,7 +295,7 @@ class ContactModel final : public ExplicitForceModel {
   /// The step limit at s (a pass over the touching points, the non-touching candidate pairs
   /// and the bodies, after a narrow phase at s or its reuse); with `commit`, also commit_step()'s
   /// records at time t and the rebuild test.
-  double limit_pass(double t, const State& s, CommitTarget* commit) const;
+  double limit_pass(double t, const State& s, CommitTarget* commit, double ceiling) const;
   void build_list(const State& s);
   Vec3 point_velocity(const State& s, int body, const Vec3& point) const;
   double point_mass(const State& s, int body, const Vec3& point, const Vec3& normal) const;

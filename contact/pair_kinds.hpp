@@ -3,8 +3,10 @@
 /// - the narrow phase: the touching points of the pair at a state (contact_geometry.hpp), what
 ///   the forces, the records and the step limit of touching pairs are made of;
 /// - the gap function: a lower bound on the pair's gap from the bounding spheres, with the
-///   closing speed, which decides what enters the Verlet list (gap < skin) and limits the step
-///   of a pair that is not touching yet (ContactModel::step_limit).
+///   closing speed, which decides what enters the Verlet list (gap < skin);
+/// - the surface gap: the gap between the shapes themselves, from the narrow phase's poses, with
+///   a bound on its closing speed, which limits the step of a pair that is not touching yet
+///   (ContactModel::step_limit).
 ///
 /// A pair is ordered (A, B) so that its kind is one of PairKind: a wall or a plate is always A,
 /// a sphere comes before an element, and two spheres or two elements are in body order. The
@@ -69,6 +71,14 @@ struct PairKindEntry {
                             const std::vector<Capsule>& capsules);
   /// Gap and closing speed at state s (positions and velocities).
   PairGap (*gap)(const PairContext& c, const ContactPair& p, const State& s);
+  /// Surface gap at state s, whose poses are `capsules`: the distance between the shapes'
+  /// surfaces (exact; >= gap(), and negative only where they touch), and a bound on the speed
+  /// at which it closes: the normal speed of the body origins along the gap's normal plus, for
+  /// each element, its spin times its axis reach (no axis point moves faster than that relative
+  /// to the origin). Element ends against walls and plates: the largest closing speed of the two
+  /// cap centres, exactly.
+  PairGap (*surface_gap)(const PairContext& c, const ContactPair& p, const State& s,
+                         const std::vector<Capsule>& capsules);
 };
 extern const PairKindEntry pair_kinds[pair_kind_count];
 
@@ -81,6 +91,10 @@ inline ContactPoints touching_points(const PairContext& c, const ContactPair& p,
 }
 inline PairGap pair_gap(const PairContext& c, const ContactPair& p, const State& s) {
   return pair_kind(p.kind).gap(c, p, s);
+}
+inline PairGap surface_gap(const PairContext& c, const ContactPair& p, const State& s,
+                           const std::vector<Capsule>& capsules) {
+  return pair_kind(p.kind).surface_gap(c, p, s, capsules);
 }
 
 }  // namespace fiberdem

@@ -137,7 +137,6 @@ BondNewtonMatrix::BondNewtonMatrix(const MechanicalSystem& system,
       lower_[i] = block_index(i, i - 1);
       upper_[i] = block_index(i - 1, i);
     }
-    pivots_.resize(bodies_);
     inverses_.resize(bodies_);
     multipliers_.assign(bodies_, Mat6::Zero());
     // Runs end where a body couples neither way to the one before it.
@@ -249,39 +248,52 @@ void BondNewtonMatrix::factorise(const State& s, double c_damping, double c_stif
   const auto owned = [&](std::size_t i) { return i >= owned_first_ && i < owned_last_; };
   if (projectors_.empty()) {
     projectors_.resize(bodies_);
-    for (std::size_t i = 0; i < bodies_; ++i) projectors_[i] = motion_projector(inertia[i]);
+    free_.resize(bodies_);
+    for (std::size_t i = 0; i < bodies_; ++i) {
+      projectors_[i] = motion_projector(inertia[i]);
+      free_[i] = inertia[i].motion == Motion::free;
+    }
   }
   const std::vector<Mat6>& projector = projectors_;
   for (std::size_t k = 0; k < blocks_.size(); ++k) {
     const Block& b = blocks_[k];
     // (owned rows couple to owned columns only: the owned bodies are whole runs)
     if (!owned(b.row)) continue;
-    Mat6 block =
-        projector[b.row] * (c_damping * b.damping + c_stiffness * b.stiffness) * projector[b.col];
+    Mat6 block = c_damping * b.damping + c_stiffness * b.stiffness;
+    // (free bodies, the usual case, project by the identity: skipped, the same numbers)
+    if (!free_[b.row] || !free_[b.col]) block = projector[b.row] * block * projector[b.col];
     if (b.row == b.col) {
-      Mat6 mass = Mat6::Zero();
       const BodyInertia& in = inertia[b.row];
-      if (in.motion != Motion::fixed) {
-        mass.topLeftCorner<3, 3>() = in.mass * Mat3::Identity();
-        mass.bottomRightCorner<3, 3>() = world_inertia(s.q[b.row], in.moments);
+      if (free_[b.row]) {
+        block.topLeftCorner<3, 3>().diagonal().array() += in.mass;
+        block.bottomRightCorner<3, 3>() += world_inertia(s.q[b.row], in.moments);
+      } else {
+        Mat6 mass = Mat6::Zero();
+        if (in.motion != Motion::fixed) {
+          mass.topLeftCorner<3, 3>() = in.mass * Mat3::Identity();
+          mass.bottomRightCorner<3, 3>() = world_inertia(s.q[b.row], in.moments);
+        }
+        block += projector[b.row] * mass * projector[b.row] + (Mat6::Identity() - projector[b.row]);
       }
-      block += projector[b.row] * mass * projector[b.row] + (Mat6::Identity() - projector[b.row]);
     }
     s_blocks_[k] = block;
   }
   ++factorisations_;
   if (tridiagonal_) {
     // Block LU: D'_0 = D_0; W_i = L_i D'_{i-1}^-1, D'_i = D_i - W_i U_{i-1}.
+    Eigen::PartialPivLU<Mat6> lu;
     for (std::size_t i = owned_first_; i < owned_last_; ++i) {
       Mat6 d = s_blocks_[block_index(i, i)];
       if (i > owned_first_ && lower_[i] >= 0) {
-        multipliers_[i] = s_blocks_[lower_[i]] * pivots_[i - 1].inverse();
+        multipliers_[i] = s_blocks_[lower_[i]] * inverses_[i - 1];
         if (upper_[i] >= 0) d -= multipliers_[i] * s_blocks_[upper_[i]];
       } else {
         multipliers_[i].setZero();
       }
-      pivots_[i].compute(d);
-      inverses_[i] = pivots_[i].inverse();  // a 6x6 product per solve instead of LU solves
+      // D'_i^-1 (a 6x6 product per solve instead of LU solves), by column: Eigen unrolls the
+      // triangular solves of a fixed-size vector, not those of a matrix (1.5x faster).
+      lu.compute(d);
+      for (int c = 0; c < 6; ++c) inverses_[i].col(c) = lu.solve(Mat6::Identity().col(c));
     }
     return;
   }

@@ -98,8 +98,9 @@ class BondNewtonMatrix {
   };
   std::vector<Block> blocks_;
   std::vector<LinearisationBlock>
-      analytic_;                  ///< the system's linearisation (kept for its capacity)
-  std::vector<Mat6> projectors_;  ///< of each body's motions (made at the first use)
+      analytic_;                    ///< the system's linearisation (kept for its capacity)
+  std::vector<Mat6> projectors_;    ///< of each body's motions (made at the first use)
+  std::vector<std::uint8_t> free_;  ///< bodies whose projector is the identity
   std::vector<int> colour_;
   int colours_ = 0;
   // CSC pattern of S (6N x 6N) and, for each block, the value position of its (0, 0) entry per
@@ -117,8 +118,7 @@ class BondNewtonMatrix {
   std::size_t owned_first_ = 0, owned_last_ = 0;           ///< set_owned(); all by default
   std::vector<Mat6> s_blocks_;
   std::vector<int> lower_, upper_;  ///< block index of (i, i-1) and (i-1, i), -1: none
-  std::vector<Eigen::PartialPivLU<Mat6>> pivots_;
-  std::vector<Mat6> inverses_;  ///< D'_i^-1
+  std::vector<Mat6> inverses_;      ///< D'_i^-1
   std::vector<Mat6> multipliers_;
   std::int64_t linearisations_ = 0, factorisations_ = 0, force_evaluations_ = 0;
 };

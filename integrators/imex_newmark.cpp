@@ -94,6 +94,9 @@ class ImexNewmarkIntegrator final : public Integrator {
         sampler_(initial, t0) {
     cap_ = settings.dt ? *settings.dt : settings.max_step.value_or(inf);
     if (!std::isfinite(cap_)) cap_ = 100.0 * system.critical_steps().bond;
+    ExplicitStepPolicy policy = settings.step_policy;
+    policy.ceiling = cap_;
+    system.set_explicit_step_policy(policy);
     const std::size_t n = system.body_count();
     inverse_ = inverse_inertia(system.inertia());
     forces_at(t0, state_, bond_, contact_);

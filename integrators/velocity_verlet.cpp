@@ -29,6 +29,9 @@ VelocityVerletIntegrator::VelocityVerletIntegrator(MechanicalSystem& system, con
     throw std::invalid_argument(
         "explicit integrator: no step size: set integrator.dt (the system has no stiff mode to "
         "derive one from)");
+  ExplicitStepPolicy policy = settings.step_policy;
+  policy.ceiling = dt_;
+  system.set_explicit_step_policy(policy);
   evaluate(t_, state_, forces_);
   momentum_half_.resize(state_.size());
   velocity_half_.resize(state_.size());

@@ -68,9 +68,15 @@ struct CriticalSteps {
 ///   default bond step unstable; with damped bounds for bonds and contacts, 0.5 reproduces
 ///   cases/impact_demo.toml's peak forces within 0.1 % of a run at 1/5 of the step (and the old
 ///   step count), where 0.15 took 3.4 times as many steps for the same answer.
+/// The ceiling is the integrator's: the largest step it ever takes (explicit: its fixed bond
+/// step; imex: its cap), s. A limit above it need not be resolved, so the limit is
+/// min(limit, ceiling), and a pair that cannot close within the ceiling costs no Hertz time
+/// (explicit at E_b = 1e10, whose bond step is 8 times shorter than the contacts', spends no
+/// time on them).
 struct ExplicitStepPolicy {
   double contact_fraction = 0.02;
   double critical_fraction = 0.5;
+  double ceiling = std::numeric_limits<double>::infinity();
 };
 
 /// Thrown by a force evaluation that cannot produce a usable result for this state (a

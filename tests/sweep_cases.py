@@ -150,11 +150,16 @@ elif part == "impact":
     expect((out / "sweep_ball_speed.png").exists(), "the plots are made")
 elif part == "compare":
     # The comparison's two references (cvode at rtol 1e-7, explicit velocity Verlet) agree, and
-    # the default is judged against them, on a small bed where the wave metrics exist.
+    # the default is judged against them, on a small bed where the wave metrics exist: 50 fibers
+    # in a container 20 mm wide (a 18 mm ball), about 2 cm high. (In the case's 44 mm container
+    # they lie 2 diameters high, and the receiver's arrival came within 0.3 % of the source's,
+    # before or after it as the packing fell.)
     f, out = sweep_file("compare", ("impact.toml", """
 [set]
 "packing.count" = 50
-"packing.height" = 0.03
+"packing.container_radius" = 0.01
+"packing.height" = 0.06
+"impact.ball_diameter" = 0.018
 "run.duration" = 2.5e-3
 [[vary]]
 "materials.resin.bond_modulus" = [1e6]

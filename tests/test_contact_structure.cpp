@@ -11,8 +11,10 @@
 #include <array>
 #include <cmath>
 #include <cstring>
+#include <numbers>
 #include <random>
 #include <set>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -187,6 +189,87 @@ TEST(ContactPairKinds, GapFunctionBoundsTheNarrowPhaseForEveryKind) {
   }
   for (int k = 0; k < pair_kind_count; ++k)
     EXPECT_GT(touching[k], 0) << pair_kinds[k].name << " never touches in the scene";
+}
+
+TEST(ContactPairKinds, SurfaceGapIsTheNarrowPhasesAndBoundsItsClosingSpeed) {
+  // Over all pairs of the scene, every kind: the surface gap is never below the bounding-sphere
+  // gap; it is <= 0 exactly where the narrow phase finds a touching point (up to round-off); the
+  // narrow phase's separation of a pair it finds apart is a lower bound on it; and over a short
+  // kinematic move (x += v dt, q = exp(w dt) q) it closes no faster than its closing-speed bound
+  // (to 0.1 %: the second-order terms, the spins turning the caps' velocities and a wall's
+  // curvature turning its normal, are a few 1e-12 m over the 1 us move).
+  const Scene sc = mixed_scene();
+  const std::vector<double> bounds = sc.bounds();
+  const PairContext ctx{sc.shapes, sc.walls, bounds};
+  const double dt = 1e-6;
+  State later = sc.state;
+  move(later, dt);
+  std::vector<Capsule> capsules(sc.state.size()), moved(sc.state.size());
+  fill_capsules(sc.shapes, sc.state, capsules, 0, capsules.size());
+  fill_capsules(sc.shapes, later, moved, 0, moved.size());
+  std::array<int, pair_kind_count> apart{}, separated{};
+  int closing = 0;
+  auto check = [&](const ContactPair& p) {
+    const std::string name =
+        std::string(pair_kind(p.kind).name) + " " + std::to_string(p.a) + " " + std::to_string(p.b);
+    const ContactPoints points = touching_points(ctx, p, sc.state, capsules);
+    const PairGap g = surface_gap(ctx, p, sc.state, capsules);
+    EXPECT_GE(g.gap, pair_gap(ctx, p, sc.state).gap - 1e-12) << name;
+    if (points.count > 0) {
+      EXPECT_LE(g.gap, 1e-12) << name;
+      return;
+    }
+    EXPECT_GE(g.gap, -1e-12) << name;
+    EXPECT_LE(points.separation, g.gap + 1e-12) << name;
+    ++apart[static_cast<int>(p.kind)];
+    if (points.separation > 0.0) ++separated[static_cast<int>(p.kind)];
+    const double change = surface_gap(ctx, p, later, moved).gap - g.gap;
+    if (change < 0.0) ++closing;
+    EXPECT_GE(change, -g.closing * dt - 1e-3 * std::abs(change) - 1e-12)
+        << name << ": closes at " << -change / dt << " m/s, bound " << g.closing;
+  };
+  const int n = static_cast<int>(sc.shapes.size());
+  for (int i = 0; i < n; ++i) {
+    for (int j = i + 1; j < n; ++j) {
+      if (sc.shapes[i].kind == Kind::plate && sc.shapes[j].kind == Kind::plate) continue;
+      const ContactShape &si = sc.shapes[i], &sj = sc.shapes[j];
+      if (si.kind == Kind::element && sj.kind == Kind::element && si.fiber == sj.fiber) continue;
+      check(body_pair(sc.shapes, i, j));
+    }
+    if (sc.shapes[i].kind != Kind::plate)
+      for (int w = 0; w < 2; ++w) check(wall_pair(sc.walls, w, sc.shapes, i));
+  }
+  for (int k = 0; k < pair_kind_count; ++k)
+    EXPECT_GT(apart[k], 0) << pair_kinds[k].name << " is never apart in the scene";
+  EXPECT_GT(separated[static_cast<int>(PairKind::element_element)], 0);
+  EXPECT_GT(closing, 100);
+}
+
+TEST(ContactModel, NeighboursSideBySideLimitTheStepByTheirSurfaceGap) {
+  // Two parallel elements 0.2 mm apart, closing at 0.01 m/s: their bounding spheres overlap, but
+  // their surfaces cannot meet before the gap has halved, so they limit the step to that time
+  // (10 ms), not to a fraction of the Hertz time (about 2 us) as if they were touching; 0.1
+  // micrometre apart they may touch within the step and limit it to the time the gap takes to
+  // halve (5 us) or more.
+  Scene sc;
+  const double r = 0.5e-3, h = 0.5e-3;
+  const Quat along_x = Quat(Eigen::AngleAxisd(0.5 * std::numbers::pi, Vec3::UnitY()));
+  for (int f = 0; f < 2; ++f) {
+    sc.shapes.push_back(ContactShape{Kind::element, r, h, Vec3::UnitZ(), 0, f, 0});
+    sc.inertia.push_back(BodyInertia{1e-6, Vec3(1e-12, 1e-12, 5e-13)});
+    sc.state.x.push_back(Vec3(0.0, f * (2.0 * r + 0.2e-3), 0.0));
+    sc.state.q.push_back(along_x);
+    sc.state.v.push_back(Vec3(0.0, f == 0 ? 0.005 : -0.005, 0.0));
+    sc.state.w.push_back(Vec3::Zero());
+  }
+  sc.settings.skin = 0.5e-3;
+  const ContactModel apart = sc.model();
+  EXPECT_NEAR(apart.step_limit(sc.state), 0.5 * 0.2e-3 / 0.01, 1e-12);
+  sc.state.x[1].y() = 2.0 * r + 1e-7;
+  const ContactModel near = sc.model();
+  const double limit = near.step_limit(sc.state);
+  EXPECT_GE(limit, 0.5 * 1e-7 / 0.01 * (1.0 - 1e-6));
+  EXPECT_LT(limit, 1e-5);
 }
 
 TEST(ContactVerletList, HoldsExactlyThePairsWithinTheSkinWithTheirIncidence) {

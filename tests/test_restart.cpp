@@ -98,19 +98,33 @@ TEST_P(RestartToTolerance, ContinuesWithinTheIntegratorTolerance) {
   for (int k = 0; k < r.checkpoint.next_frame; ++k)
     ASSERT_EQ(r.continued.rows[static_cast<std::size_t>(k)],
               r.full.rows[static_cast<std::size_t>(k)]);
-  // After it, they follow the uninterrupted run to the tolerance's order: rtol = 1e-6 of the
-  // case, amplified by the collisions still going on (measured worst: tips 6e-5, cvode; the floor
-  // force 7e-4, ida).
-  double worst_tip = 0.0, worst_other = 0.0;
+  // After it, they follow the uninterrupted run to the tolerance's order (rtol = 1e-6 of the
+  // case), amplified by the collisions still going on. The bouncing fibers are chaotic: at the
+  // same rtol the methods' tips differ from each other by 0.1 to 0.8 of their range by the end,
+  // and the restart's perturbation grows from 1e-8 .. 9e-5 in the first 1.2 ms (three samples)
+  // to 6e-7 .. 1.3e-3 at the end (imex, arkode, cvode, ida). So the tips are held to 2e-4 over
+  // those first samples (a tangential contact history 10 % off gives 1.4e-4 .. 2.1e-4 there) and
+  // to 3e-3 over the run.
+  double worst_tip = 0.0, worst_other = 0.0, early_tip = 0.0;
+  const auto early_end = static_cast<std::size_t>(r.checkpoint.next_frame + 3);
   for (std::size_t c = 1; c < r.full.columns.size(); ++c) {
     const std::string& name = r.full.columns[c];
     if (name == "energy.balance") continue;  // the error itself, not a solution component
     const double d = relative_column_difference(r.full, r.continued, c);
     std::printf("%s: %s differs by %.3g\n", method.c_str(), name.c_str(), d);
-    (name.find(".tip.") != std::string::npos ? worst_tip : worst_other) =
-        std::max(d, name.find(".tip.") != std::string::npos ? worst_tip : worst_other);
+    const bool tip = name.find(".tip.") != std::string::npos;
+    (tip ? worst_tip : worst_other) = std::max(d, tip ? worst_tip : worst_other);
+    if (!tip) continue;
+    double scale = 0.0, early = 0.0;
+    for (std::size_t k = 0; k < r.full.rows.size(); ++k) {
+      scale = std::max(scale, std::abs(r.full.rows[k][c]));
+      if (k < early_end)
+        early = std::max(early, std::abs(r.full.rows[k][c] - r.continued.rows[k][c]));
+    }
+    early_tip = std::max(early_tip, early / scale);
   }
-  EXPECT_LT(worst_tip, 1e-3);
+  EXPECT_LT(early_tip, 2e-4);
+  EXPECT_LT(worst_tip, 3e-3);
   EXPECT_LT(worst_other, 1e-2);
   EXPECT_GT(worst_tip, 0.0) << "a method that restarts its history cannot be bit for bit";
   EXPECT_GT(r.continued.stats.steps, r.checkpoint.stats.steps);
