@@ -20,23 +20,29 @@ constexpr double inf = std::numeric_limits<double>::infinity();
 
 /// A factorised step is kept while the allowed step stays within [it, it / (1 - hysteresis)]:
 /// the contact limit moves a little every step, and a refactorisation for each move would cost
-/// more than the slightly shorter step. Measured on the colliding bed (bench/, E_b = 1e10, 5 ms):
-/// 0.2 took 3,243 steps with 48 factorisations, 0.05 2,956 with 73 (7 % less wall time), 0.02
-/// 2,919 with 110 (no faster).
-constexpr double step_hysteresis = 0.05;
+/// more than the slightly shorter step. A step that must shorten goes to (1 - hysteresis / 2) of
+/// the limit. Measured on the colliding bed (bench/, E_b = 1e10, 5 ms, one run): 0.05 took 2,259
+/// steps with 455 factorisations (0.475 s per simulated ms), 0.1 2,310 with 290 (0.449), 0.15
+/// 2,368 with 223 (0.446), 0.2 2,455 with 172 (0.454). (Where the contacts' approach limit set
+/// the step, which moved less, 0.05 took 73 factorisations.) Keeping the factorisation for a
+/// step up to 10 % off instead, a modified Newton iteration with that matrix, made almost every
+/// fiber iterate twice: 0.70 s per ms.
+constexpr double step_hysteresis = 0.1;
 constexpr int max_newton_iterations = 8;
 constexpr int max_step_halvings = 6;
 
 /// Angular acceleration I_w^-1 t (inertia: I_w at the body's orientation); zero for bodies
 /// that do not turn, the axis component for planar ones.
-inline Vec3 angular(const BodyInertia& in, const WorldInertia& inertia, const Vec3& t) {
+[[gnu::always_inline]] inline Vec3 angular(const BodyInertia& in, const WorldInertia& inertia,
+                                           const Vec3& t) {
   if (!turns(in)) return Vec3::Zero();
   Vec3 a = inertia.solve(t);
   if (in.motion == Motion::planar) a = a.dot(in.axis) * in.axis;
   return a;
 }
 
-inline Vec3 momentum(const BodyInertia& in, const WorldInertia& inertia, const Vec3& w) {
+[[gnu::always_inline]] inline Vec3 momentum(const BodyInertia& in, const WorldInertia& inertia,
+                                            const Vec3& w) {
   if (!turns(in)) return Vec3::Zero();
   return inertia.times(w);
 }
@@ -86,6 +92,7 @@ class ImexNewmarkIntegrator final : public Integrator {
   ImexNewmarkIntegrator(MechanicalSystem& system, const State& initial, double t0,
                         const IntegratorSettings& settings)
       : system_(system),
+        inertia_(system.inertia()),
         settings_(settings),
         distribution_(distribute(system, initial, settings)),
         newton_(system, make_backend(settings, distribution_)),
@@ -256,18 +263,23 @@ class ImexNewmarkIntegrator final : public Integrator {
 
   /// I_w of body i at trial_.q (formed where it is used: cheaper than keeping it).
   WorldInertia trial_inertia(std::size_t i) const {
-    return WorldInertia(trial_.q[i], system_.inertia()[i].moments, inverse_[i]);
+    return WorldInertia(trial_.q[i], inertia_[i].moments, inverse_[i]);
   }
 
   /// Builds the trial state of corrections u_ (see the header) of body i into trial_. The
   /// Newton iterates' orientations are unit to round-off (exp of a small rotation times a unit
   /// quaternion); the accepted one is normalised.
   void trial_body(double h, std::size_t i, bool normalise = false) {
-    const BodyInertia& in = system_.inertia()[i];
+    trial_body(h, 2.0 / h, i, normalise);
+  }
+  /// (two_over_h: 2 / h, formed once per sweep)
+  void trial_body(double h, double two_over_h, std::size_t i, bool normalise) {
+    static_cast<void>(h);
+    const BodyInertia& in = inertia_[i];
     const Vec3 ux(u_[6 * i], u_[6 * i + 1], u_[6 * i + 2]);
     const Vec3 ut(u_[6 * i + 3], u_[6 * i + 4], u_[6 * i + 5]);
     trial_.x[i] = state_.x[i] + dx_[i] + ux;
-    trial_.v[i] = v_base_[i] + (2.0 / h) * ux;
+    trial_.v[i] = v_base_[i] + two_over_h * ux;
     if (!turns(in)) {
       trial_.q[i] = state_.q[i];
       trial_.w[i] = state_.w[i];
@@ -275,19 +287,20 @@ class ImexNewmarkIntegrator final : public Integrator {
     }
     trial_.q[i] = quat_exp(dtheta_[i] + ut) * state_.q[i];
     if (normalise) trial_.q[i] = unit(trial_.q[i]);
-    trial_.w[i] = angular(in, trial_inertia(i), l_base_[i]) + (2.0 / h) * ut;
+    trial_.w[i] = angular(in, trial_inertia(i), l_base_[i]) + two_over_h * ut;
   }
   void trial_state(double h, bool normalise = false) {
     const std::size_t n = state_.size();
+    const double two_over_h = 2.0 / h;
 #pragma omp parallel for schedule(static) if (n > 512)
-    for (std::size_t i = 0; i < n; ++i) trial_body(h, i, normalise);
+    for (std::size_t i = 0; i < n; ++i) trial_body(h, two_over_h, i, normalise);
   }
 
   /// The residual of body i at trial_ with the bond forces trial_bond_ (projected here), as
   /// -(M u - h^2/4 F^b) in delta_; returns the body's largest correction, or -1 where its force
   /// is not finite.
   double residual(double h2, std::size_t i) {
-    const BodyInertia& in = system_.inertia()[i];
+    const BodyInertia& in = inertia_[i];
     Vec3 f = trial_bond_.force[i], t = trial_bond_.torque[i];
     if (!f.allFinite() || !t.allFinite()) return -1.0;
     constrain(in, f, t);
@@ -325,7 +338,8 @@ class ImexNewmarkIntegrator final : public Integrator {
     double largest = 0.0;
     std::ptrdiff_t non_finite = -1;
     if (by_run_) {
-      for (std::size_t i = first; i < last; ++i) trial_body(h, i);
+      const double two_over_h = 2.0 / h;
+      for (std::size_t i = first; i < last; ++i) trial_body(h, two_over_h, i, false);
       system_.implicit_forces_of(t_ + h, trial_, first, last, trial_bond_, run_powers_[g]);
       for (std::size_t i = first; i < last; ++i) {
         const double l = residual(h2, i);
@@ -674,8 +688,8 @@ class ImexNewmarkIntegrator final : public Integrator {
   bool finish_step(double h, bool explicit_bonds) {
     const auto& inertia = system_.inertia();
     const std::size_t n = state_.size();
-    const double h2 = 0.25 * h * h;
     if (!explicit_bonds) {
+      const double inverse_h2 = 4.0 / (h * h);
 #pragma omp parallel for schedule(static) if (n > 512)
       for (std::size_t i = 0; i < n; ++i) {
         const BodyInertia& in = inertia[i];
@@ -685,8 +699,8 @@ class ImexNewmarkIntegrator final : public Integrator {
         }
         const Vec3 ux(u_[6 * i], u_[6 * i + 1], u_[6 * i + 2]);
         const Vec3 ut(u_[6 * i + 3], u_[6 * i + 4], u_[6 * i + 5]);
-        trial_bond_.force[i] = in.mass * ux / h2;
-        trial_bond_.torque[i] = momentum(in, trial_inertia(i), ut) / h2;
+        trial_bond_.force[i] = (in.mass * inverse_h2) * ux;
+        trial_bond_.torque[i] = inverse_h2 * momentum(in, trial_inertia(i), ut);
       }
     }
     trial_contact_.reset(n);
@@ -739,6 +753,7 @@ class ImexNewmarkIntegrator final : public Integrator {
   }
 
   MechanicalSystem& system_;
+  const std::vector<BodyInertia>& inertia_;  ///< system_.inertia(), read per body in every sweep
   IntegratorSettings settings_;
   Distribution distribution_;
   BondNewtonMatrix newton_;

@@ -88,7 +88,9 @@ class WorldInertia {
   WorldInertia() = default;
   WorldInertia(const Quat& q, const Vec3& moments, const InverseInertia& inverse)
       : moments_(moments), inverse_(inverse.moments), symmetric_(moments.x() == moments.y()) {
-    if (symmetric_) {
+    // (the rotation only where it is used: the integrators form one of these per body several
+    // times a step)
+    if (symmetric_) [[likely]] {
       axis_ = body_z_axis(q);
     } else {
       rotation_ = q.toRotationMatrix();
@@ -96,22 +98,27 @@ class WorldInertia {
   }
   /// I_w w
   Vec3 times(const Vec3& w) const {
-    if (symmetric_)
+    if (symmetric_) [[likely]]
       return moments_.x() * w + ((moments_.z() - moments_.x()) * axis_.dot(w)) * axis_;
-    return rotation_ * moments_.cwiseProduct(rotation_.transpose() * w);
+    return rotated(moments_, w);
   }
   /// I_w^-1 l (zero components where a moment is zero)
   Vec3 solve(const Vec3& l) const {
-    if (symmetric_)
+    if (symmetric_) [[likely]]
       return inverse_.x() * l + ((inverse_.z() - inverse_.x()) * axis_.dot(l)) * axis_;
-    return rotation_ * inverse_.cwiseProduct(rotation_.transpose() * l);
+    return rotated(inverse_, l);
   }
 
  private:
+  /// R diag(d) R^T v, for the bodies that are not axisymmetric (out of line: rare).
+  [[gnu::noinline]] Vec3 rotated(const Vec3& d, const Vec3& v) const {
+    return rotation_ * d.cwiseProduct(rotation_.transpose() * v);
+  }
+
   Vec3 moments_ = Vec3::Zero(), inverse_ = Vec3::Zero();
   bool symmetric_ = true;
   Vec3 axis_ = Vec3::UnitZ();
-  Mat3 rotation_ = Mat3::Identity();
+  Mat3 rotation_;  ///< where not symmetric_
 };
 
 /// Kinetic energy (J) of all bodies.

@@ -130,7 +130,9 @@ TEST(ImpactRecorder, LayerSumsAreTheTotals) {
         EXPECT_EQ(r.dU, 0.0);
       }
       if (k == 0) force0 += r.F_c;
-      EXPECT_NEAR(r.dF_c, r.F_c - rows[static_cast<std::size_t>(l)].F_c, 1e-8 * r.F_c + 1e-12);
+      // (each of the three numbers is rounded to 9 digits of its own size)
+      const double f0 = rows[static_cast<std::size_t>(l)].F_c;
+      EXPECT_NEAR(r.dF_c, r.F_c - f0, rel * (r.F_c + f0) + 1e-12);
       change += std::abs(r.dF_c);
       K += r.K;
       U += r.U;
