@@ -255,8 +255,12 @@ void BondNewtonMatrix::factorise(const State& s, double c_damping, double c_stif
     }
   }
   const std::vector<Mat6>& projector = projectors_;
-  for (std::size_t k = 0; k < blocks_.size(); ++k) {
-    const Block& b = blocks_[k];
+  // Every block and every fiber's LU is its own: in parallel, the same numbers at every thread
+  // count.
+  const auto block_count = static_cast<std::ptrdiff_t>(blocks_.size());
+#pragma omp parallel for schedule(static) if (block_count > 1536)
+  for (std::ptrdiff_t k = 0; k < block_count; ++k) {
+    const Block& b = blocks_[static_cast<std::size_t>(k)];
     // (owned rows couple to owned columns only: the owned bodies are whole runs)
     if (!owned(b.row)) continue;
     Mat6 block = c_damping * b.damping + c_stiffness * b.stiffness;
@@ -276,24 +280,17 @@ void BondNewtonMatrix::factorise(const State& s, double c_damping, double c_stif
         block += projector[b.row] * mass * projector[b.row] + (Mat6::Identity() - projector[b.row]);
       }
     }
-    s_blocks_[k] = block;
+    s_blocks_[static_cast<std::size_t>(k)] = block;
   }
   ++factorisations_;
   if (tridiagonal_) {
-    // Block LU: D'_0 = D_0; W_i = L_i D'_{i-1}^-1, D'_i = D_i - W_i U_{i-1}.
-    Eigen::PartialPivLU<Mat6> lu;
-    for (std::size_t i = owned_first_; i < owned_last_; ++i) {
-      Mat6 d = s_blocks_[block_index(i, i)];
-      if (i > owned_first_ && lower_[i] >= 0) {
-        multipliers_[i] = s_blocks_[lower_[i]] * inverses_[i - 1];
-        if (upper_[i] >= 0) d -= multipliers_[i] * s_blocks_[upper_[i]];
-      } else {
-        multipliers_[i].setZero();
-      }
-      // D'_i^-1 (a 6x6 product per solve instead of LU solves), by column: Eigen unrolls the
-      // triangular solves of a fixed-size vector, not those of a matrix (1.5x faster).
-      lu.compute(d);
-      for (int c = 0; c < 6; ++c) inverses_[i].col(c) = lu.solve(Mat6::Identity().col(c));
+    // Block LU run by run (a run's first body couples to no body before it).
+    const auto run_count = static_cast<std::ptrdiff_t>(runs_.size());
+#pragma omp parallel for schedule(static) if (run_count > 64 && bodies_ > 512)
+    for (std::ptrdiff_t g = 0; g < run_count; ++g) {
+      const auto [first, last] = runs_[static_cast<std::size_t>(g)];
+      if (first < owned_first_ || last > owned_last_) continue;  // (owned: whole runs)
+      factorise_run(first, last);
     }
     return;
   }
@@ -317,6 +314,24 @@ void BondNewtonMatrix::factorise(const State& s, double c_damping, double c_stif
   if (!klu_->numeric)
     throw std::runtime_error("imex: KLU factorisation of the bond Newton matrix failed (status " +
                              std::to_string(common.status) + ")");
+}
+
+void BondNewtonMatrix::factorise_run(std::size_t first, std::size_t last) {
+  // Block LU: D'_first = D_first; W_i = L_i D'_{i-1}^-1, D'_i = D_i - W_i U_{i-1}.
+  Eigen::PartialPivLU<Mat6> lu;
+  for (std::size_t i = first; i < last; ++i) {
+    Mat6 d = s_blocks_[block_index(i, i)];
+    if (i > first && lower_[i] >= 0) {
+      multipliers_[i] = s_blocks_[lower_[i]] * inverses_[i - 1];
+      if (upper_[i] >= 0) d -= multipliers_[i] * s_blocks_[upper_[i]];
+    } else {
+      multipliers_[i].setZero();
+    }
+    // D'_i^-1 (a 6x6 product per solve instead of LU solves), by column: Eigen unrolls the
+    // triangular solves of a fixed-size vector, not those of a matrix (1.5x faster).
+    lu.compute(d);
+    for (int c = 0; c < 6; ++c) inverses_[i].col(c) = lu.solve(Mat6::Identity().col(c));
+  }
 }
 
 void BondNewtonMatrix::solve_run(std::vector<double>& b, std::size_t first,

@@ -83,6 +83,8 @@ class BondNewtonMatrix {
  private:
   struct Klu;
   void finite_difference_linearisation(double t, const State& s);
+  /// The block LU of run [first, last) of the tridiagonal path (factorise()).
+  void factorise_run(std::size_t first, std::size_t last);
   /// Index of block (row body i, column body j) in blocks_, or -1.
   int block_index(std::size_t i, std::size_t j) const;
 
