@@ -601,7 +601,9 @@ double ContactModel::approach_limit(const ContactPair& pair, double separation, 
       return i < 0 ? 0.0 : s.w[i].norm() * axis_reach(shapes_[static_cast<std::size_t>(i)]);
     };
     const Vec3 va = pair.a < 0 ? Vec3::Zero() : s.v[pair.a];
-    const double fastest = (s.v[pair.b] - va).norm() + spin(pair.a) + spin(pair.b);
+    double fastest = (s.v[pair.b] - va).norm() + spin(pair.a) + spin(pair.b);
+    if (settings_.min_normal_speed > 0.0 && separation < settings_.skin)
+      fastest = std::max(fastest, settings_.min_normal_speed);  // (the floor, as floored())
     if (0.5 * separation >= limit * fastest) return limit;
   }
   const PairGap gap = floored(surface_gap(context(), pair, s, configuration_.capsules));

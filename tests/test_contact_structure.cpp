@@ -270,6 +270,18 @@ TEST(ContactModel, NeighboursSideBySideLimitTheStepByTheirSurfaceGap) {
   const double limit = near.step_limit(sc.state);
   EXPECT_GE(limit, 0.5 * 1e-7 / 0.01 * (1.0 - 1e-6));
   EXPECT_LT(limit, 1e-5);
+  // At rest 10 micrometres apart under gravity's floor speed (a packed bed): they still limit
+  // the step to the time the gap takes to halve at that speed, whichever gap finds them apart.
+  sc.state.x[1].y() = 2.0 * r + 1e-5;
+  sc.state.v[0].setZero(), sc.state.v[1].setZero();
+  sc.settings.min_normal_speed = 0.1;
+  ContactModel resting = sc.model();
+  ExplicitStepPolicy policy;
+  policy.ceiling = 1e-3;  // (an integrator's cap, below the limits of everything else here)
+  resting.set_step_policy(policy);
+  const double rest_limit = resting.step_limit(sc.state);
+  EXPECT_TRUE(std::isfinite(rest_limit));
+  EXPECT_LE(rest_limit, 0.5 * 1e-5 / 0.1 * (1.0 + 1e-9));
 }
 
 TEST(ContactVerletList, HoldsExactlyThePairsWithinTheSkinWithTheirIncidence) {
