@@ -195,12 +195,17 @@ PairGap element_caps_gap(const State& s, int i, const Capsule& k, const Vec3& wa
   return g;
 }
 
+/// An element's caps against a plane moving at wall_velocity.
+PairGap plane_caps_gap(const State& s, int i, const Capsule& k, const Plane& plane,
+                       const Vec3& wall_velocity) {
+  return element_caps_gap(
+      s, i, k, wall_velocity, [&](const Vec3& x) { return signed_distance(plane, x); },
+      [&](const Vec3&) { return plane.normal; });
+}
+
 PairGap plate_element_gap(const PairContext& c, const ContactPair& p, const State& s,
                           const std::vector<Capsule>& k) {
-  const Plane plane = plate_plane(c, p, s);
-  return element_caps_gap(
-      s, p.b, k[p.b], s.v[p.a], [&](const Vec3& x) { return signed_distance(plane, x); },
-      [&](const Vec3&) { return plane.normal; });
+  return plane_caps_gap(s, p.b, k[p.b], plate_plane(c, p, s), s.v[p.a]);
 }
 
 PairGap plate_sphere_gap(const PairContext& c, const ContactPair& p, const State& s,
@@ -210,10 +215,7 @@ PairGap plate_sphere_gap(const PairContext& c, const ContactPair& p, const State
 
 PairGap plane_element_gap(const PairContext& c, const ContactPair& p, const State& s,
                           const std::vector<Capsule>& k) {
-  const Plane& plane = wall_of(c, p).plane;
-  return element_caps_gap(
-      s, p.b, k[p.b], Vec3::Zero(), [&](const Vec3& x) { return signed_distance(plane, x); },
-      [&](const Vec3&) { return plane.normal; });
+  return plane_caps_gap(s, p.b, k[p.b], wall_of(c, p).plane, Vec3::Zero());
 }
 
 PairGap plane_sphere_gap(const PairContext& c, const ContactPair& p, const State& s,

@@ -269,12 +269,8 @@ class ImexNewmarkIntegrator final : public Integrator {
   /// Builds the trial state of corrections u_ (see the header) of body i into trial_. The
   /// Newton iterates' orientations are unit to round-off (exp of a small rotation times a unit
   /// quaternion); the accepted one is normalised.
-  void trial_body(double h, std::size_t i, bool normalise = false) {
-    trial_body(h, 2.0 / h, i, normalise);
-  }
-  /// (two_over_h: 2 / h, formed once per sweep)
-  void trial_body(double h, double two_over_h, std::size_t i, bool normalise) {
-    static_cast<void>(h);
+  /// (two_over_h: 2 / h of the step, formed once per sweep)
+  void trial_body(double two_over_h, std::size_t i, bool normalise) {
     const BodyInertia& in = inertia_[i];
     const Vec3 ux(u_[6 * i], u_[6 * i + 1], u_[6 * i + 2]);
     const Vec3 ut(u_[6 * i + 3], u_[6 * i + 4], u_[6 * i + 5]);
@@ -293,7 +289,7 @@ class ImexNewmarkIntegrator final : public Integrator {
     const std::size_t n = state_.size();
     const double two_over_h = 2.0 / h;
 #pragma omp parallel for schedule(static) if (n > 512)
-    for (std::size_t i = 0; i < n; ++i) trial_body(h, two_over_h, i, normalise);
+    for (std::size_t i = 0; i < n; ++i) trial_body(two_over_h, i, normalise);
   }
 
   /// The residual of body i at trial_ with the bond forces trial_bond_ (projected here), as
@@ -339,7 +335,7 @@ class ImexNewmarkIntegrator final : public Integrator {
     std::ptrdiff_t non_finite = -1;
     if (by_run_) {
       const double two_over_h = 2.0 / h;
-      for (std::size_t i = first; i < last; ++i) trial_body(h, two_over_h, i, false);
+      for (std::size_t i = first; i < last; ++i) trial_body(two_over_h, i, false);
       system_.implicit_forces_of(t_ + h, trial_, first, last, trial_bond_, run_powers_[g]);
       for (std::size_t i = first; i < last; ++i) {
         const double l = residual(h2, i);

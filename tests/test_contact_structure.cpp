@@ -155,6 +155,23 @@ struct ThreadCount {
 
 // --- pair kinds and the Verlet list -----------------------------------------------------------
 
+/// Calls f(pair) for every pair of the scene that may touch: body pairs (no two plates, no two
+/// elements of one fiber) and every particle against both walls.
+template <class F>
+void for_each_scene_pair(const Scene& sc, F&& f) {
+  const int n = static_cast<int>(sc.shapes.size());
+  for (int i = 0; i < n; ++i) {
+    for (int j = i + 1; j < n; ++j) {
+      const ContactShape &si = sc.shapes[i], &sj = sc.shapes[j];
+      if (si.kind == Kind::plate && sj.kind == Kind::plate) continue;
+      if (si.kind == Kind::element && sj.kind == Kind::element && si.fiber == sj.fiber) continue;
+      f(body_pair(sc.shapes, i, j));
+    }
+    if (sc.shapes[i].kind != Kind::plate)
+      for (int w = 0; w < 2; ++w) f(wall_pair(sc.walls, w, sc.shapes, i));
+  }
+}
+
 TEST(ContactPairKinds, GapFunctionBoundsTheNarrowPhaseForEveryKind) {
   // Over all pairs of the scene: where the narrow phase finds a touching point, the
   // bounding-sphere gap is negative (it never exceeds the true gap), and every kind touches.
@@ -164,29 +181,19 @@ TEST(ContactPairKinds, GapFunctionBoundsTheNarrowPhaseForEveryKind) {
   std::vector<Capsule> capsules(sc.state.size());
   fill_capsules(sc.shapes, sc.state, capsules, 0, capsules.size());
   std::array<int, pair_kind_count> touching{};
-  auto check = [&](const ContactPair& p) {
+  for_each_scene_pair(sc, [&](const ContactPair& p) {
+    if (p.a >= 0) {
+      // ordered: a plate first, a sphere before an element, else by index
+      const Kind ka = sc.shapes[p.a].kind, kb = sc.shapes[p.b].kind;
+      EXPECT_TRUE(ka == Kind::plate || (ka == Kind::sphere && kb == Kind::element) ||
+                  (ka == kb && p.a < p.b));
+    }
     const ContactPoints points = touching_points(ctx, p, sc.state, capsules);
     if (points.count == 0) return;
     ++touching[static_cast<int>(p.kind)];
     EXPECT_LT(pair_gap(ctx, p, sc.state).gap, 0.0)
         << pair_kind(p.kind).name << " " << p.a << " " << p.b;
-  };
-  const int n = static_cast<int>(sc.shapes.size());
-  for (int i = 0; i < n; ++i) {
-    for (int j = i + 1; j < n; ++j) {
-      if (sc.shapes[i].kind == Kind::plate && sc.shapes[j].kind == Kind::plate) continue;
-      const ContactShape &si = sc.shapes[i], &sj = sc.shapes[j];
-      if (si.kind == Kind::element && sj.kind == Kind::element && si.fiber == sj.fiber) continue;
-      const ContactPair p = body_pair(sc.shapes, i, j);
-      // ordered: a plate first, a sphere before an element, else by index
-      const Kind ka = sc.shapes[p.a].kind, kb = sc.shapes[p.b].kind;
-      EXPECT_TRUE(ka == Kind::plate || (ka == Kind::sphere && kb == Kind::element) ||
-                  (ka == kb && p.a < p.b));
-      check(p);
-    }
-    if (sc.shapes[i].kind != Kind::plate)
-      for (int w = 0; w < 2; ++w) check(wall_pair(sc.walls, w, sc.shapes, i));
-  }
+  });
   for (int k = 0; k < pair_kind_count; ++k)
     EXPECT_GT(touching[k], 0) << pair_kinds[k].name << " never touches in the scene";
 }
@@ -209,7 +216,7 @@ TEST(ContactPairKinds, SurfaceGapIsTheNarrowPhasesAndBoundsItsClosingSpeed) {
   fill_capsules(sc.shapes, later, moved, 0, moved.size());
   std::array<int, pair_kind_count> apart{}, separated{};
   int closing = 0;
-  auto check = [&](const ContactPair& p) {
+  for_each_scene_pair(sc, [&](const ContactPair& p) {
     const std::string name =
         std::string(pair_kind(p.kind).name) + " " + std::to_string(p.a) + " " + std::to_string(p.b);
     const ContactPoints points = touching_points(ctx, p, sc.state, capsules);
@@ -227,18 +234,7 @@ TEST(ContactPairKinds, SurfaceGapIsTheNarrowPhasesAndBoundsItsClosingSpeed) {
     if (change < 0.0) ++closing;
     EXPECT_GE(change, -g.closing * dt - 1e-3 * std::abs(change) - 1e-12)
         << name << ": closes at " << -change / dt << " m/s, bound " << g.closing;
-  };
-  const int n = static_cast<int>(sc.shapes.size());
-  for (int i = 0; i < n; ++i) {
-    for (int j = i + 1; j < n; ++j) {
-      if (sc.shapes[i].kind == Kind::plate && sc.shapes[j].kind == Kind::plate) continue;
-      const ContactShape &si = sc.shapes[i], &sj = sc.shapes[j];
-      if (si.kind == Kind::element && sj.kind == Kind::element && si.fiber == sj.fiber) continue;
-      check(body_pair(sc.shapes, i, j));
-    }
-    if (sc.shapes[i].kind != Kind::plate)
-      for (int w = 0; w < 2; ++w) check(wall_pair(sc.walls, w, sc.shapes, i));
-  }
+  });
   for (int k = 0; k < pair_kind_count; ++k)
     EXPECT_GT(apart[k], 0) << pair_kinds[k].name << " is never apart in the scene";
   EXPECT_GT(separated[static_cast<int>(PairKind::element_element)], 0);
