@@ -35,7 +35,8 @@
 /// reuses them instead of a second narrow phase: the same numbers, bit for bit. step_limit()
 /// at the committed state returns the value commit_step() computed; at another state it costs
 /// O(touching points + candidate pairs + bodies) with no narrow phase when (x, q) were
-/// evaluated last (the gap function per candidate pair is a few flops), else one narrow phase.
+/// evaluated last (per candidate pair that does not touch: a few flops, and a segment distance
+/// where it may close within the step), else one narrow phase.
 /// The const members share the cache under a mutex: calls from several threads on one model
 /// are correct but take turns.
 ///
