@@ -18,8 +18,9 @@ namespace {
 
 constexpr const char* kFormat = "fiberdem-checkpoint";
 constexpr int kVersion = 1;
-/// | |q| - 1 | a checkpointed state may have: the integrators' drift (arkode and ida renormalise
-/// past 10 (atol + rtol)), not the packing files' 1e-6.
+/// | |q| - 1 | a checkpointed state may have. Every integrator now keeps q unit to round-off;
+/// checkpoints of earlier versions hold the drift their arkode and ida allowed (renormalised
+/// past 10 (atol + rtol)), more than the packing files' 1e-6.
 constexpr double kQuaternionDrift = 0.05;
 
 json ledger_json(const EnergyLedger& l) {
@@ -53,7 +54,9 @@ SolverStats read_stats(const JsonReader& r, const json& j) {
   s.newton_run_iterations =
       j.contains("newton_run_iterations") ? r.integer64(j, "newton_run_iterations", w) : 0;
   s.stability_limited_steps = r.integer64(j, "stability_limited_steps", w);
-  s.quaternion_renormalisations = r.integer64(j, "quaternion_renormalisations", w);
+  // (absent from checkpoints written before the orientation unknowns were rotation vectors)
+  s.orientation_rebases =
+      j.contains("orientation_rebases") ? r.integer64(j, "orientation_rebases", w) : 0;
   s.last_step = r.number(j, "last_step", w);
   s.min_step = r.number(j, "min_step", w);
   s.max_step = r.number(j, "max_step", w);

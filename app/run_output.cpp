@@ -46,7 +46,7 @@ nlohmann::json solver_statistics_json(const SolverStats& s) {
           {"explicit_bond_steps", s.explicit_bond_steps},
           {"newton_run_iterations", s.newton_run_iterations},
           {"stability_limited_steps", s.stability_limited_steps},
-          {"quaternion_renormalisations", s.quaternion_renormalisations},
+          {"orientation_rebases", s.orientation_rebases},
           {"last_step", s.last_step},
           {"min_step", s.min_step},
           {"max_step", s.max_step},

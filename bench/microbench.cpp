@@ -60,7 +60,7 @@ void BM_JacobianFill(benchmark::State& st) {
   BlockJacobian jac(sys.body_count(), sys.implicit_coupling());
   std::vector<double> y(ode.size()), f0(ode.size()), values(jac.nonzeros()),
       typical(ode.size(), 1e-3);
-  pack_state(s, y.data());
+  ode.pack(s, y.data());
   ode.rhs(0.0, y.data(), f0.data(), false);
   auto rhs = [&](const double* yy, double* ff) { ode.rhs(0.0, yy, ff, false); };
   for (auto _ : st) {
@@ -74,10 +74,11 @@ BENCHMARK(BM_JacobianFill)->Arg(10)->Arg(100)->Arg(1000);
 void BM_AnalyticJacobianFill(benchmark::State& st) {
   State s;
   DemSystem sys = make_bed(static_cast<int>(st.range(0)), s);
+  RigidBodyOde ode(sys);
   BlockJacobian jac(sys.body_count(), sys.implicit_coupling());
-  AnalyticJacobian analytic(sys, jac);
-  std::vector<double> y(13 * sys.body_count()), values(jac.nonzeros());
-  pack_state(s, y.data());
+  AnalyticJacobian analytic(ode, jac);
+  std::vector<double> y(ode.size()), values(jac.nonzeros());
+  ode.pack(s, y.data());
   for (auto _ : st) {
     analytic.fill(0.0, y.data(), values.data());
     benchmark::DoNotOptimize(values.data());
@@ -88,7 +89,7 @@ BENCHMARK(BM_AnalyticJacobianFill)->Arg(10)->Arg(100)->Arg(1000);
 
 /// The Jacobian as SundialsIntegrator::jacobian computes it, on the 2100-body bed of issue #7
 /// (bench/colliding_bed.hpp: 300 fibers x 7 elements, E_b = 1e7 Pa), jittered and moving.
-/// range(0): 0 finite differences (base rhs + 13 x colours rhs), 1 analytic with the
+/// range(0): 0 finite differences (base rhs + 12 x colours rhs), 1 analytic with the
 /// AnalyticJacobian built per call (as the integrator does), 2 analytic reusing it.
 /// range(1): bond_damping (the bench case has 0; 0.1 exercises the damping terms).
 void BM_BedJacobian(benchmark::State& st) {
@@ -101,15 +102,15 @@ void BM_BedJacobian(benchmark::State& st) {
   std::normal_distribution<double> noise(0.0, 1.0);
   for (std::size_t i = 0; i < s.size(); ++i) {
     s.x[i] += 1e-5 * noise_vector(noise, rng);
-    s.q[i] = (quat_exp(1e-2 * noise_vector(noise, rng)) * s.q[i]).normalized();
+    s.q[i] = unit(turned(s.q[i], 1e-2 * noise_vector(noise, rng)));
     s.w[i] = noise_vector(noise, rng);
   }
   RigidBodyOde ode(sys);
   BlockJacobian jac(sys.body_count(), sys.implicit_coupling());
   std::vector<double> y(ode.size()), f0(ode.size()), values(jac.nonzeros()),
       typical(ode.size(), 1e-3);
-  pack_state(s, y.data());
-  AnalyticJacobian reused(sys, jac);
+  ode.pack(s, y.data());
+  AnalyticJacobian reused(ode, jac);
   auto rhs = [&](const double* yy, double* ff) { ode.rhs(0.0, yy, ff, false); };
   for (auto _ : st) {
     switch (st.range(0)) {
@@ -118,7 +119,7 @@ void BM_BedJacobian(benchmark::State& st) {
         jac.fill(rhs, y.data(), f0.data(), typical, values.data());
         break;
       case 1: {
-        AnalyticJacobian analytic(sys, jac);
+        AnalyticJacobian analytic(ode, jac);
         analytic.fill(0.0, y.data(), values.data());
         break;
       }

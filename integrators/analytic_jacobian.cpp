@@ -10,30 +10,25 @@ namespace fiberdem {
 
 namespace {
 
-using Mat34 = Eigen::Matrix<double, 3, 4>;
 using Block = Eigen::Matrix<double, kBodyStride, kBodyStride>;
 
 /// The per-body factors of the Jacobian (see the header), at one state.
 struct BodyTerms {
-  Mat34 g;                          ///< dtheta/dq
-  Mat3 force_map;                   ///< P_F / m: dv' = force_map dF
-  Mat3 torque_map;                  ///< P_alpha I_w^-1 P_T: dw' = torque_map dT (0: no rotation)
-  Mat3 own_rotation;                ///< P_alpha dalpha/dtheta at fixed T
-  Mat3 own_spin;                    ///< P_alpha dalpha/dw at fixed T
-  Eigen::Matrix4d q_q;              ///< dq'/dq
-  Eigen::Matrix<double, 4, 3> q_w;  ///< dq'/dw
+  Mat3 g;             ///< dphi/dtheta = J_l(theta)
+  Mat3 force_map;     ///< P_F / m: dv' = force_map dF
+  Mat3 torque_map;    ///< P_alpha I_w^-1 P_T: dw' = torque_map dT (0: no rotation)
+  Mat3 own_rotation;  ///< P_alpha dalpha/dphi at fixed T
+  Mat3 own_spin;      ///< P_alpha dalpha/dw at fixed T
+  Mat3 theta_theta;   ///< dtheta'/dtheta
+  Mat3 theta_w;       ///< dtheta'/dw
 };
 
-BodyTerms body_terms(const BodyInertia& b, const Quat& q, const Vec3& w, const Vec3& torque) {
+BodyTerms body_terms(const BodyInertia& b, const Quat& q, const Vec3& theta, const Vec3& w,
+                     const Vec3& torque) {
   BodyTerms t;
-  const double norm = q.norm();
-  const Quat r = q.normalized();
-  t.g << -r.vec(), r.w() * Mat3::Identity() + skew(r.vec());
-  t.g *= 2.0 / norm;
-  t.q_q << 0.0, -w.transpose(), w, skew(w);
-  t.q_q *= 0.5;
-  t.q_w << -q.vec().transpose(), q.w() * Mat3::Identity() - skew(q.vec());
-  t.q_w *= 0.5;
+  t.g = left_jacobian(theta);
+  t.theta_theta = right_jacobian_inverse_transpose_derivative(theta, w);
+  t.theta_w = right_jacobian_inverse(theta).transpose();
 
   // The projections of constrain() and RigidBodyOde::derivative.
   const Mat3 id = Mat3::Identity(), aa = b.axis * b.axis.transpose();
@@ -64,21 +59,21 @@ BodyTerms body_terms(const BodyInertia& b, const Quat& q, const Vec3& w, const V
   const Vec3 iww = iw * w;
   const Vec3 rhs = pt * torque - w.cross(iww);  // b = I_w alpha
   const Vec3 alpha = iw_inv * rhs;
-  const Mat3 dh_dtheta = skew(w) * (iw * skew(w) - skew(iww));  // h = w x I_w w
+  const Mat3 dh_dphi = skew(w) * (iw * skew(w) - skew(iww));  // h = w x I_w w
   const Mat3 dh_dw = skew(w) * iw - skew(iww);
   t.torque_map = palpha * iw_inv * pt;
-  t.own_rotation = palpha * (-skew(alpha) + iw_inv * (skew(rhs) - dh_dtheta));
+  t.own_rotation = palpha * (-skew(alpha) + iw_inv * (skew(rhs) - dh_dphi));
   t.own_spin = -palpha * iw_inv * dh_dw;
   return t;
 }
 
 }  // namespace
 
-AnalyticJacobian::AnalyticJacobian(const MechanicalSystem& system, const BlockJacobian& pattern)
-    : system_(system), pattern_(pattern), state_(system.body_count()) {
-  // Recover each column body's row blocks from the pattern: column 13 j holds 13 consecutive
+AnalyticJacobian::AnalyticJacobian(const RigidBodyOde& ode, const BlockJacobian& pattern)
+    : ode_(ode), system_(ode.system()), pattern_(pattern), state_(ode.system().body_count()) {
+  // Recover each column body's row blocks from the pattern: column 12 j holds 12 consecutive
   // rows per neighbour, in increasing order (BlockJacobian's layout).
-  const std::size_t n = system.body_count();
+  const std::size_t n = system_.body_count();
   if (pattern.size() != static_cast<BlockJacobian::Index>(n * kBodyStride))
     throw std::logic_error("AnalyticJacobian: pattern size does not match the system");
   const auto& colptr = pattern.column_pointers();
@@ -88,7 +83,7 @@ AnalyticJacobian::AnalyticJacobian(const MechanicalSystem& system, const BlockJa
     first_slot_[j] = neighbours_.size();
     const auto begin = colptr[j * kBodyStride], end = colptr[j * kBodyStride + 1];
     if ((end - begin) % kBodyStride != 0)
-      throw std::logic_error("AnalyticJacobian: pattern is not made of 13x13 blocks");
+      throw std::logic_error("AnalyticJacobian: pattern is not made of 12x12 blocks");
     for (auto k = begin; k < end; k += kBodyStride)
       neighbours_.push_back(static_cast<std::size_t>(rows[k] / kBodyStride));
   }
@@ -105,7 +100,7 @@ std::ptrdiff_t AnalyticJacobian::slot(std::size_t i, std::size_t j) const {
 }
 
 bool AnalyticJacobian::fill(double t, const double* y, double* values) {
-  unpack_state(y, state_);
+  ode_.unpack(y, state_);
   if (!system_.implicit_linearisation(t, state_, blocks_)) return false;
   // The torque enters dalpha/dtheta (I_w turns with the body).
   system_.implicit_forces(t, state_, forces_);
@@ -128,7 +123,10 @@ bool AnalyticJacobian::fill(double t, const double* y, double* values) {
   const auto& inertia = system_.inertia();
   std::vector<BodyTerms> terms(n);
   for (std::size_t i = 0; i < n; ++i)
-    terms[i] = body_terms(inertia[i], state_.q[i], state_.w[i], forces_.torque[i]);
+    terms[i] =
+        body_terms(inertia[i], state_.q[i],
+                   Vec3(y[i * kBodyStride + 3], y[i * kBodyStride + 4], y[i * kBodyStride + 5]),
+                   state_.w[i], forces_.torque[i]);
 
   const auto& colptr = pattern_.column_pointers();
   Block jac;
@@ -141,26 +139,26 @@ bool AnalyticJacobian::fill(double t, const double* y, double* values) {
       const Mat6& c = damping_[s];
       jac.setZero();
       if (i == j) {
-        jac.block<3, 3>(0, 7).setIdentity();
-        jac.block<4, 4>(3, 3) = ti.q_q;
-        jac.block<4, 3>(3, 10) = ti.q_w;
+        jac.block<3, 3>(0, 6).setIdentity();
+        jac.block<3, 3>(3, 3) = ti.theta_theta;
+        jac.block<3, 3>(3, 9) = ti.theta_w;
       }
-      // Rows v' (7) and w' (10); columns x (0), q (3), v (7), w (10).
-      jac.block<3, 3>(7, 0) = -ti.force_map * k.block<3, 3>(0, 0);
-      jac.block<3, 4>(7, 3) = -ti.force_map * k.block<3, 3>(0, 3) * tj.g;
-      jac.block<3, 3>(7, 7) = -ti.force_map * c.block<3, 3>(0, 0);
-      jac.block<3, 3>(7, 10) = -ti.force_map * c.block<3, 3>(0, 3);
+      // Rows v' (6) and w' (9); columns x (0), theta (3), v (6), w (9).
+      jac.block<3, 3>(6, 0) = -ti.force_map * k.block<3, 3>(0, 0);
+      jac.block<3, 3>(6, 3) = -ti.force_map * k.block<3, 3>(0, 3) * tj.g;
+      jac.block<3, 3>(6, 6) = -ti.force_map * c.block<3, 3>(0, 0);
+      jac.block<3, 3>(6, 9) = -ti.force_map * c.block<3, 3>(0, 3);
       Mat3 rotation = -ti.torque_map * k.block<3, 3>(3, 3);
       Mat3 spin = -ti.torque_map * c.block<3, 3>(3, 3);
       if (i == j) {
         rotation += ti.own_rotation;
         spin += ti.own_spin;
       }
-      jac.block<3, 3>(10, 0) = -ti.torque_map * k.block<3, 3>(3, 0);
-      jac.block<3, 4>(10, 3) = rotation * tj.g;
-      jac.block<3, 3>(10, 7) = -ti.torque_map * c.block<3, 3>(3, 0);
-      jac.block<3, 3>(10, 10) = spin;
-      // Column c of body j holds this block's 13 rows at offset 13 (s - first_slot_[j]).
+      jac.block<3, 3>(9, 0) = -ti.torque_map * k.block<3, 3>(3, 0);
+      jac.block<3, 3>(9, 3) = rotation * tj.g;
+      jac.block<3, 3>(9, 6) = -ti.torque_map * c.block<3, 3>(3, 0);
+      jac.block<3, 3>(9, 9) = spin;
+      // Column c of body j holds this block's 12 rows at offset 12 (s - first_slot_[j]).
       const auto offset = static_cast<BlockJacobian::Index>(kBodyStride * (s - first_slot_[j]));
       for (int col = 0; col < kBodyStride; ++col) {
         double* out = values + colptr[j * kBodyStride + col] + offset;

@@ -43,17 +43,17 @@ class ArkodeIntegrator final : public SundialsIntegrator {
     check(ARKStepSetDeltaGammaMax(mem_, 0.01), "ARKStepSetDeltaGammaMax");
     if (imex_)
       check(ARKStepSetStabilityFn(mem_, stability_callback, this), "ARKStepSetStabilityFn");
-    enable_quaternion_renormalisation();
   }
   ~ArkodeIntegrator() override { ARKStepFree(&mem_); }
 
   std::string name() const override { return "arkode"; }
 
-  SolverStats stats() const override {
+ private:
+  /// (ARKStepReset keeps the counters: nothing to bank)
+  SolverStats solver_counters() const override {
     SolverStats s;
     s.steps = sundials_counter(ARKStepGetNumSteps, mem_, "ARKStepGetNumSteps");
     s.failed_steps = sundials_counter(ARKStepGetNumErrTestFails, mem_, "ARKStepGetNumErrTestFails");
-    s.rhs_evaluations = ode_.evaluations();
     s.jacobian_evaluations = sundials_counter(ARKStepGetNumJacEvals, mem_, "ARKStepGetNumJacEvals");
     s.newton_iterations =
         sundials_counter(ARKStepGetNumNonlinSolvIters, mem_, "ARKStepGetNumNonlinSolvIters");
@@ -68,13 +68,8 @@ class ArkodeIntegrator final : public SundialsIntegrator {
         sundials_counter(ARKStepGetNumExpSteps, mem_, "ARKStepGetNumExpSteps");
     ARKStepGetLastStep(mem_, &s.last_step);
     s.current_order = settings_.order.value_or(3);
-    s.min_step = min_step_;
-    s.max_step = max_step_;
-    s.quaternion_renormalisations = renormalisations_;
     return s;
   }
-
- private:
   void check(int flag, const char* call) const {
     check_sundials(flag, call, ARKStepGetReturnFlagName, t_);
   }
@@ -105,7 +100,7 @@ class ArkodeIntegrator final : public SundialsIntegrator {
   static int stability_callback(N_Vector y, double, double* h_stab, void* self) {
     auto* me = static_cast<ArkodeIntegrator*>(self);
     State s(me->system_.body_count());
-    unpack_state(N_VGetArrayPointer(y), s);
+    me->ode_.unpack(N_VGetArrayPointer(y), s);
     const double h = me->system_.explicit_step_limit(s);
     *h_stab = std::isfinite(h) ? h : -1.0;  // -1: no limit
     return 0;

@@ -34,7 +34,7 @@ BlockJacobian::BlockJacobian(std::size_t bodies,
     colours_ = std::max(colours_, c + 1);
   }
 
-  // CSC pattern: column (j, c) holds rows of every neighbour block i, 13 rows each, sorted.
+  // CSC pattern: column (j, c) holds rows of every neighbour block i, 12 rows each, sorted.
   colptr_.assign(n_ + 1, 0);
   diag_.assign(n_, 0);
   block_offset_.resize(bodies);

@@ -1,11 +1,11 @@
 #pragma once
 /// Sparse Jacobian of the rigid-body ODE by colour-compressed finite differences.
 ///
-/// The pattern is fixed: a full 13x13 block for every body with itself and with every body it
+/// The pattern is fixed: a full 12x12 block for every body with itself and with every body it
 /// is coupled to by implicit forces (bonds), in compressed sparse column form with the full
 /// diagonal stored. Bodies are coloured so that no two bodies of one colour share a neighbour
 /// (distance-2 colouring; three colours for chains), so all columns of one colour and one
-/// unknown are perturbed at once: the Jacobian costs 13 * colours right-hand sides whatever
+/// unknown are perturbed at once: the Jacobian costs 12 * colours right-hand sides whatever
 /// the number of bodies.
 
 #include <cstdint>
@@ -36,7 +36,7 @@ class BlockJacobian {
   void write_pattern(Index* colptr, Index* rowind) const;
 
   /// Fills `values` (nnz, CSC order) with df/dy at y, given f0 = f(y). The increment of unknown
-  /// j is sqrt(eps) * max(|y_j|, typical[j]). Calls f 13 * colours() times.
+  /// j is sqrt(eps) * max(|y_j|, typical[j]). Calls f 12 * colours() times.
   void fill(const Rhs& f, const double* y, const double* f0, const std::vector<double>& typical,
             double* values) const;
 

@@ -200,7 +200,7 @@ void BondNewtonMatrix::finite_difference_linearisation(double t, const State& s)
               trial.x[j] = s.x[j] + d;
               break;
             case 1:
-              trial.q[j] = (quat_exp(d) * s.q[j]).normalized();
+              trial.q[j] = unit(turned(s.q[j], d));
               break;
             case 2:
               trial.v[j] = s.v[j] + d;

@@ -2,8 +2,6 @@
 
 #include <cvode/cvode.h>
 #include <cvode/cvode_ls.h>
-#include <cvode/cvode_proj.h>
-#include <cmath>
 
 #include "sundials_integrator.hpp"
 
@@ -27,18 +25,17 @@ class CvodeIntegrator final : public SundialsIntegrator {
     check(CVodeSetJacFn(mem_, jac_callback), "CVodeSetJacFn");
     check(CVodeSetMaxOrd(mem_, settings.order.value_or(2)), "CVodeSetMaxOrd");
     if (settings.max_step) check(CVodeSetMaxStep(mem_, *settings.max_step), "CVodeSetMaxStep");
-    check(CVodeSetProjFn(mem_, projection_callback), "CVodeSetProjFn");
     check(CVodeSetMaxNumSteps(mem_, -1), "CVodeSetMaxNumSteps");
   }
   ~CvodeIntegrator() override { CVodeFree(&mem_); }
 
   std::string name() const override { return "cvode"; }
 
-  SolverStats stats() const override {
+ private:
+  SolverStats solver_counters() const override {
     SolverStats s;
     s.steps = sundials_counter(CVodeGetNumSteps, mem_, "CVodeGetNumSteps");
     s.failed_steps = sundials_counter(CVodeGetNumErrTestFails, mem_, "CVodeGetNumErrTestFails");
-    s.rhs_evaluations = ode_.evaluations();
     s.jacobian_evaluations = sundials_counter(CVodeGetNumJacEvals, mem_, "CVodeGetNumJacEvals");
     s.newton_iterations =
         sundials_counter(CVodeGetNumNonlinSolvIters, mem_, "CVodeGetNumNonlinSolvIters");
@@ -49,12 +46,8 @@ class CvodeIntegrator final : public SundialsIntegrator {
     s.linear_failures = sundials_counter(CVodeGetNumLinConvFails, mem_, "CVodeGetNumLinConvFails");
     CVodeGetLastStep(mem_, &s.last_step);
     CVodeGetLastOrder(mem_, &s.current_order);
-    s.min_step = min_step_;
-    s.max_step = max_step_;
     return s;
   }
-
- private:
   void check(int flag, const char* call) const {
     check_sundials(flag, call, CVodeGetReturnFlagName, t_);
   }
@@ -70,6 +63,13 @@ class CvodeIntegrator final : public SundialsIntegrator {
   void set_step_cap(double h_max) override {
     check(CVodeSetMaxStep(mem_, h_max), "CVodeSetMaxStep");
   }
+  /// CVodeReInit from the rebased y; it zeroes CVODE's counters. CVODE estimates the first
+  /// step itself: starting from the last step instead gave a tumbling top 1.2 to 1.6 times
+  /// the energy error (tests/test_orientation_unknowns.cpp).
+  void restart(double t) override {
+    bank_counters();
+    check(CVodeReInit(mem_, t, y_.get()), "CVodeReInit");
+  }
 
   static int rhs_callback(double t, N_Vector y, N_Vector ydot, void* self) {
     return static_cast<CvodeIntegrator*>(self)->rhs(t, N_VGetArrayPointer(y),
@@ -79,28 +79,6 @@ class CvodeIntegrator final : public SundialsIntegrator {
                           N_Vector, N_Vector) {
     return static_cast<CvodeIntegrator*>(self)->jacobian(t, N_VGetArrayPointer(y), J);
   }
-  /// corr = P(y) - y for every quaternion block; err loses its component along q.
-  static int projection_callback(double, N_Vector ycur, N_Vector corr, double, N_Vector err,
-                                 void*) {
-    const double* y = N_VGetArrayPointer(ycur);
-    double* c = N_VGetArrayPointer(corr);
-    double* e = err ? N_VGetArrayPointer(err) : nullptr;
-    const sunindextype n = N_VGetLength(ycur);
-    for (sunindextype k = 0; k < n; ++k) c[k] = 0.0;
-    for (sunindextype b = 0; b < n; b += kBodyStride) {
-      const double* q = y + b + 3;
-      const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-      if (!(norm > 0.0)) return -1;
-      for (int k = 0; k < 4; ++k) c[b + 3 + k] = q[k] / norm - q[k];
-      if (e) {
-        double dot = 0.0;
-        for (int k = 0; k < 4; ++k) dot += e[b + 3 + k] * q[k] / norm;
-        for (int k = 0; k < 4; ++k) e[b + 3 + k] -= dot * q[k] / norm;
-      }
-    }
-    return 0;
-  }
-
   void* mem_ = nullptr;
 };
 

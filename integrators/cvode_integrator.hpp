@@ -4,9 +4,8 @@
 /// Max BDF order 2 by default: orders 3-5 are not A-stable, and an undamped fiber has bond modes
 /// in the band next to the imaginary axis that they miss at any step (measured on a stiff chain:
 /// order 5 took 10x the steps of order 2; orders 3 and 4 crawled or let the energy grow).
-/// Quaternions are projected back onto the unit sphere after each step through CVodeSetProjFn (the
-/// projection also removes the radial part of the error estimate), so the error control sees the
-/// constrained solution.
+/// Orientations are rotation-vector unknowns (rigid_body_ode.hpp), so there is no unit-norm
+/// constraint to project onto (an earlier version projected quaternions with CVodeSetProjFn).
 
 #include <memory>
 

@@ -30,36 +30,27 @@ class IdaIntegrator final : public SundialsIntegrator {
     check(IDASetMaxOrd(mem_, settings.order.value_or(2)), "IDASetMaxOrd");
     if (settings.max_step) check(IDASetMaxStep(mem_, *settings.max_step), "IDASetMaxStep");
     check(IDASetMaxNumSteps(mem_, -1), "IDASetMaxNumSteps");
-    enable_quaternion_renormalisation();
   }
   ~IdaIntegrator() override { IDAFree(&mem_); }
 
   std::string name() const override { return "ida"; }
 
-  SolverStats stats() const override {
-    SolverStats s = counters();
-    add_counters(s, before_restarts_);
-    s.rhs_evaluations = ode_.evaluations();
-    IDAGetLastStep(mem_, &s.last_step);
-    if (s.last_step == 0.0) s.last_step = before_restarts_.last_step;  // no step since IDAReInit
-    IDAGetLastOrder(mem_, &s.current_order);
-    s.min_step = min_step_;
-    s.max_step = max_step_;
-    s.quaternion_renormalisations = renormalisations_;
-    return s;
-  }
-
  private:
-  /// The counters IDAReInit zeroes, summed.
-  static void add_counters(SolverStats& into, const SolverStats& from) {
-    into.steps += from.steps;
-    into.failed_steps += from.failed_steps;
-    into.jacobian_evaluations += from.jacobian_evaluations;
-    into.newton_iterations += from.newton_iterations;
-    into.newton_failures += from.newton_failures;
-    into.linear_setups += from.linear_setups;
-    into.linear_iterations += from.linear_iterations;
-    into.linear_failures += from.linear_failures;
+  SolverStats solver_counters() const override {
+    SolverStats s;
+    s.steps = sundials_counter(IDAGetNumSteps, mem_, "IDAGetNumSteps");
+    s.failed_steps = sundials_counter(IDAGetNumErrTestFails, mem_, "IDAGetNumErrTestFails");
+    s.jacobian_evaluations = sundials_counter(IDAGetNumJacEvals, mem_, "IDAGetNumJacEvals");
+    s.newton_iterations =
+        sundials_counter(IDAGetNumNonlinSolvIters, mem_, "IDAGetNumNonlinSolvIters");
+    s.newton_failures =
+        sundials_counter(IDAGetNumNonlinSolvConvFails, mem_, "IDAGetNumNonlinSolvConvFails");
+    s.linear_setups = sundials_counter(IDAGetNumLinSolvSetups, mem_, "IDAGetNumLinSolvSetups");
+    s.linear_iterations = sundials_counter(IDAGetNumLinIters, mem_, "IDAGetNumLinIters");
+    s.linear_failures = sundials_counter(IDAGetNumLinConvFails, mem_, "IDAGetNumLinConvFails");
+    IDAGetLastStep(mem_, &s.last_step);
+    IDAGetLastOrder(mem_, &s.current_order);
+    return s;
   }
   void check(int flag, const char* call) const {
     check_sundials(flag, call, IDAGetReturnFlagName, t_);
@@ -73,38 +64,18 @@ class IdaIntegrator final : public SundialsIntegrator {
     check(IDASetStopTime(mem_, t_stop), "IDASetStopTime");
   }
   void set_step_cap(double h_max) override { check(IDASetMaxStep(mem_, h_max), "IDASetMaxStep"); }
-  /// IDAReInit from the renormalised y with the consistent y' = f(t, y), first step = the last
-  /// one. IDAReInit zeroes IDA's counters: they are kept in before_restarts_.
+  /// IDAReInit from the rebased y with the consistent y' = f(t, y); it zeroes IDA's counters.
+  /// IDA estimates the first step itself (see cvode_integrator.cpp).
   void restart(double t) override {
-    add_counters(before_restarts_, counters());
-    double h = 0.0;
-    IDAGetLastStep(mem_, &h);
-    if (h > 0.0) before_restarts_.last_step = h;
+    bank_counters();
     const int flag = rhs(t, N_VGetArrayPointer(y_.get()), N_VGetArrayPointer(yp_.get()), true);
     if (flag != 0)
       throw IntegrationError(
-          fmt::format("ida: right-hand side failed after renormalising the quaternions at t = "
+          fmt::format("ida: right-hand side failed after rebasing the orientations at t = "
                       "{:.9g} s{}",
                       t, callback_error_.empty() ? "" : " (" + callback_error_ + ")"),
           t);
-    if (before_restarts_.last_step > 0.0)
-      check(IDASetInitStep(mem_, before_restarts_.last_step), "IDASetInitStep");
     check(IDAReInit(mem_, t, y_.get(), yp_.get()), "IDAReInit");
-  }
-  /// IDA's counters since the last IDAInit/IDAReInit.
-  SolverStats counters() const {
-    SolverStats s;
-    s.steps = sundials_counter(IDAGetNumSteps, mem_, "IDAGetNumSteps");
-    s.failed_steps = sundials_counter(IDAGetNumErrTestFails, mem_, "IDAGetNumErrTestFails");
-    s.jacobian_evaluations = sundials_counter(IDAGetNumJacEvals, mem_, "IDAGetNumJacEvals");
-    s.newton_iterations =
-        sundials_counter(IDAGetNumNonlinSolvIters, mem_, "IDAGetNumNonlinSolvIters");
-    s.newton_failures =
-        sundials_counter(IDAGetNumNonlinSolvConvFails, mem_, "IDAGetNumNonlinSolvConvFails");
-    s.linear_setups = sundials_counter(IDAGetNumLinSolvSetups, mem_, "IDAGetNumLinSolvSetups");
-    s.linear_iterations = sundials_counter(IDAGetNumLinIters, mem_, "IDAGetNumLinIters");
-    s.linear_failures = sundials_counter(IDAGetNumLinConvFails, mem_, "IDAGetNumLinConvFails");
-    return s;
   }
 
   static int residual_callback(double t, N_Vector y, N_Vector yp, N_Vector r, void* self_) {
@@ -131,7 +102,6 @@ class IdaIntegrator final : public SundialsIntegrator {
 
   NVectorPtr yp_;
   void* mem_ = nullptr;
-  SolverStats before_restarts_;  ///< counters summed over the runs before each IDAReInit
 };
 
 }  // namespace

@@ -281,7 +281,7 @@ class ImexNewmarkIntegrator final : public Integrator {
       trial_.w[i] = state_.w[i];
       return;
     }
-    trial_.q[i] = quat_exp(dtheta_[i] + ut) * state_.q[i];
+    trial_.q[i] = turned(state_.q[i], dtheta_[i] + ut);
     if (normalise) trial_.q[i] = unit(trial_.q[i]);
     trial_.w[i] = angular(in, trial_inertia(i), l_base_[i]) + two_over_h * ut;
   }

@@ -51,7 +51,7 @@ namespace fiberdem {
 /// carry no energy worth resolving (measured on a stiff chain: about 10x the steps).
 struct Tolerances {
   double position = 0.0;          ///< m
-  double orientation = 0.0;       ///< quaternion components (~ rad / 2)
+  double orientation = 0.0;       ///< rad (the rotation-vector unknowns)
   double velocity = 0.0;          ///< m/s
   double angular_velocity = 0.0;  ///< rad/s
 };
@@ -108,8 +108,9 @@ struct SolverStats {
   std::int64_t explicit_substeps = 0;
   std::int64_t explicit_bond_steps = 0;  ///< imex: steps that took the bonds explicitly
   std::int64_t stability_limited_steps = 0;
-  /// arkode, ida: renormalisations of the quaternions (each a solver restart)
-  std::int64_t quaternion_renormalisations = 0;
+  /// cvode, ida, arkode: moves of the orientation unknowns' references (each a solver restart;
+  /// rigid_body_ode.hpp)
+  std::int64_t orientation_rebases = 0;
   double last_step = 0.0;  ///< s
   double min_step = 0.0;   ///< s, smallest accepted step
   double max_step = 0.0;   ///< s, largest accepted step

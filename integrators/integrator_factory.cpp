@@ -16,9 +16,12 @@ namespace fiberdem {
 Tolerances resolve_tolerances(const IntegratorSettings& s, const MechanicalSystem& sys) {
   Tolerances t;
   t.position = s.atol_position.value_or(1e-6 * sys.length_scale());
-  t.orientation = s.atol_orientation.value_or(1e-6);
+  // Rotations in rad. The defaults are those of the quaternion-component unknowns the SUNDIALS
+  // methods had before (1e-6 per component, the half-angle: 2e-6 rad; angular velocity 1e-6 x
+  // rate), so that runs repeat.
+  t.orientation = s.atol_orientation.value_or(2e-6);
   t.velocity = s.atol_velocity.value_or(t.position * sys.rate_scale());
-  t.angular_velocity = s.atol_angular_velocity.value_or(t.orientation * sys.rate_scale());
+  t.angular_velocity = s.atol_angular_velocity.value_or(0.5 * t.orientation * sys.rate_scale());
   return t;
 }
 
@@ -37,7 +40,7 @@ SolverStats combine_stats(const SolverStats& earlier, const SolverStats& later) 
   s.explicit_bond_steps += earlier.explicit_bond_steps;
   s.newton_run_iterations += earlier.newton_run_iterations;
   s.stability_limited_steps += earlier.stability_limited_steps;
-  s.quaternion_renormalisations += earlier.quaternion_renormalisations;
+  s.orientation_rebases += earlier.orientation_rebases;
   if (earlier.min_step > 0.0)
     s.min_step =
         later.min_step > 0.0 ? std::min(earlier.min_step, later.min_step) : earlier.min_step;

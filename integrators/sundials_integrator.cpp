@@ -29,20 +29,6 @@ void check_sundials(int flag, const char* call, FlagNameFn flag_name, double t) 
       t);
 }
 
-double quaternion_renormalisation_threshold(double rtol, double atol_orientation) {
-  return 10.0 * (atol_orientation + rtol);
-}
-
-double quaternion_norm_drift(const double* y, std::size_t bodies) {
-  double drift = 0.0;
-  for (std::size_t b = 0; b < bodies; ++b) {
-    const double* q = y + b * kBodyStride + 3;
-    const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-    drift = std::max(drift, std::abs(norm - 1.0));
-  }
-  return drift;
-}
-
 SundialsIntegrator::SundialsIntegrator(MechanicalSystem& system, const State& initial, double t0,
                                        const IntegratorSettings& settings)
     : system_(system),
@@ -50,12 +36,12 @@ SundialsIntegrator::SundialsIntegrator(MechanicalSystem& system, const State& in
       tolerances_(resolve_tolerances(settings, system)),
       ode_(system),
       pattern_(system.body_count(), system.implicit_coupling()),
-      analytic_(system, pattern_),
+      analytic_(ode_, pattern_),
       state_(initial),
       t_(t0) {
   const auto n = static_cast<sunindextype>(ode_.size());
   y_.reset(N_VNew_Serial(n, ctx_));
-  pack_state(initial, N_VGetArrayPointer(y_.get()));
+  ode_.pack(initial, N_VGetArrayPointer(y_.get()));
   matrix_.reset(SUNSparseMatrix(n, n, pattern_.nonzeros(), CSC_MAT, ctx_));
   pattern_.write_pattern(SUNSparseMatrix_IndexPointers(matrix_.get()),
                          SUNSparseMatrix_IndexValues(matrix_.get()));
@@ -70,9 +56,10 @@ SundialsIntegrator::SundialsIntegrator(MechanicalSystem& system, const State& in
   const std::vector<double> atol = tolerance_vector(system.body_count(), tolerances_);
   typical_.resize(atol.size());
   for (std::size_t i = 0; i < atol.size(); ++i) typical_[i] = atol[i] / settings.rtol;
-  // Quaternion components are O(1): a unit scale keeps their increments well above round-off.
+  // Rotations are measured in radians, |theta| up to kRebaseAngle: a 1 rad scale keeps their
+  // increments well above round-off.
   for (std::size_t b = 0; b < system.body_count(); ++b)
-    for (int k = 3; k < 7; ++k) typical_[b * kBodyStride + k] = 1.0;
+    for (int k = 3; k < 6; ++k) typical_[b * kBodyStride + k] = 1.0;
   scratch_.resize(ode_.size());
   // Powers at the initial state start the trapezoidal energy ledger.
   ode_.rhs(t0, N_VGetArrayPointer(y_.get()), scratch_.data(), true);
@@ -117,24 +104,23 @@ int SundialsIntegrator::jacobian(double t, const double* y, SUNMatrix J) {
   });
 }
 
-void SundialsIntegrator::enable_quaternion_renormalisation() {
-  renormalisation_threshold_ =
-      quaternion_renormalisation_threshold(settings_.rtol, tolerances_.orientation);
+SolverStats SundialsIntegrator::stats() const {
+  SolverStats s = combine_stats(banked_, solver_counters());
+  s.rhs_evaluations = ode_.evaluations();
+  s.min_step = min_step_;
+  s.max_step = max_step_;
+  s.orientation_rebases = ode_.rebases();
+  return s;
 }
 
-bool SundialsIntegrator::renormalise_if_drifted() {
+void SundialsIntegrator::bank_counters() {
+  banked_ = combine_stats(banked_, solver_counters());
+}
+
+bool SundialsIntegrator::rebase_if_turned() {
   double* y = N_VGetArrayPointer(y_.get());
-  const std::size_t bodies = system_.body_count();
-  if (!(renormalisation_threshold_ > 0.0) ||
-      quaternion_norm_drift(y, bodies) <= renormalisation_threshold_)
-    return false;
-  for (std::size_t b = 0; b < bodies; ++b) {
-    double* q = y + b * kBodyStride + 3;
-    const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-    if (!(norm > 0.0)) continue;  // a broken state: left to the solver's own failure path
-    for (int k = 0; k < 4; ++k) q[k] /= norm;
-  }
-  ++renormalisations_;
+  if (!(ode_.max_rotation(y) > kRebaseAngle)) return false;
+  ode_.rebase(y);
   return true;
 }
 
@@ -168,11 +154,11 @@ void SundialsIntegrator::advance_to(double t_out) {
       throw IntegrationError(e.what() + detail, t_);
     }
     t_ = t_new;
-    if (renormalise_if_drifted()) {
+    if (rebase_if_turned()) {
       restart(t_new);
       if (t_new < t_out) set_stop_time(t_out);  // ARKStepReset clears the stop time
     }
-    unpack_state(N_VGetArrayPointer(y_.get()), state_);  // state_ = last good state
+    ode_.unpack(N_VGetArrayPointer(y_.get()), state_);  // state_ = last good state
     update_ledger(t_new, t_old);
     if (contacts) system_.commit_explicit_step(t_new, t_new - t_old, state_);
   }

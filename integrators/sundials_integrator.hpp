@@ -7,29 +7,23 @@
 /// symbolic analysis runs once and every later setup is a numeric refactorisation. CVODE and
 /// ARKStep zero the matrix before each Jacobian call, so the pattern is rewritten every time.
 ///
-/// Quaternion norm: the quaternion rows q' = 1/2 (0, w) q conserve |q| exactly, but no
-/// integrator here conserves it numerically (BDF and DIRK preserve linear invariants only), so
-/// |q| drifts by a fraction of the local error every step. Forces use q/|q|, so the drift is not
-/// an orientation error, but left alone it grows without bound (linearly in the step count), and
-/// the absolute orientation tolerance then applies to a quaternion of the wrong size.
-/// - cvode projects every step onto |q| = 1 (CVodeSetProjFn): the error estimate loses its
-///   component along q, error control is otherwise unchanged.
-/// - arkode and ida renormalise after an accepted step once max_b | |q_b| - 1 | exceeds
-///   quaternion_renormalisation_threshold(), and tell the solver that y changed:
-///   - arkode (a one-step method): ARKStepReset at the same time. Step size and error-controller
-///     history are kept (SUNDIALS 6.4 arkInit with RESET_INIT), one extra right-hand side fills
-///     the interpolant; error control is unchanged, since the next step only needs y_n.
-///   - ida (multistep): IDAReInit with y' = f(t, y). BDF restarts at order 1 from the last step
-///     size (IDASetInitStep) and rebuilds its history and Newton matrix, so the next few steps
-///     are first order and may be shorter; that is why it happens only past the threshold, and
-///     the count is reported (SolverStats::quaternion_renormalisations). IDA's own counters
-///     restart with IDAReInit; the reported ones are summed over the restarts.
-///   The jump itself is not seen by the error estimator (it is applied between steps); it is
-///   purely radial, at most the threshold, and changes no force.
-///   Measured (tests/test_quaternion_norm.cpp, torque-free top, 100 turns): without it |q|
-///   drifted to 2.4e-3 / 3.2e-4 (arkode, rtol 1e-4 / 1e-6) and 3.8e-4 / 4.0e-5 (ida); with it
-///   arkode restarts 2 / 15 times in 6 430 / 11 665 steps and ida 0 / 2 times in 24 435 /
-///   47 448 steps, with unchanged energy and momentum errors.
+/// Orientations: the ODE's unknowns are rotation vectors theta from a reference orientation per
+/// body (rigid_body_ode.hpp), so q is unit by construction: nothing is projected or
+/// renormalised, and error control sees the rotation itself (rad). After an accepted step in
+/// which some |theta| passed kRebaseAngle, every reference is moved onto its body (theta = 0)
+/// and the solver restarts from that y at the same time (restart()):
+/// - cvode and ida (multistep): CVodeReInit / IDAReInit (ida with y' = f(t, y)), the first step
+///   the solver's own estimate. BDF restarts at order 1 and rebuilds its history and Newton
+///   matrix, so the next few steps are first order and shorter. Their counters restart with the
+///   ReInit; the reported ones are summed over the restarts (bank_counters()).
+/// - arkode (a one-step method): ARKStepReset. Step size and error-controller history are kept
+///   (SUNDIALS 6.4 arkInit with RESET_INIT), one extra right-hand side fills the interpolant,
+///   and the Newton matrix is rebuilt; the next step only needs y_n, so error control is
+///   unchanged.
+/// A rebase changes no force and no state (to round-off); it happens once a body has turned
+/// 90 degrees, so a bed, whose elements turn a fraction of that in an impact, sees none or a few
+/// (SolverStats::orientation_rebases). Measured on a torque-free top over 100 turns
+/// (tests/test_orientation_unknowns.cpp): see there.
 
 #include <cstddef>
 #include <cstdint>
@@ -89,21 +83,15 @@ std::int64_t sundials_counter(Getter get, void* mem, const char* name) {
   return value;
 }
 
-/// | |q| - 1 | past which arkode and ida renormalise: 10 times the error the controller allows
-/// per step in a unit quaternion's component, atol_orientation + rtol. A radial change that
-/// small is within what error control tolerates every few steps, and large enough that the
-/// restarts stay rare (the drift per step is a fraction of the local error).
-double quaternion_renormalisation_threshold(double rtol, double atol_orientation);
-
-/// max over the bodies of | |q| - 1 |, y in the RigidBodyOde layout.
-double quaternion_norm_drift(const double* y, std::size_t bodies);
-
 class SundialsIntegrator : public Integrator {
  public:
   void advance_to(double t_out) final;
   double time() const final { return t_; }
   const State& state() const final { return state_; }
   EnergyLedger ledger() const final { return ledger_; }
+  /// The solver's counters summed over its restarts, with this class's own (right-hand sides,
+  /// step range, rebases).
+  SolverStats stats() const final;
   /// The solvers land on every output time: the snapshot is the state there, and a restore
   /// keeps the ledger (this integrator was made at that state: a fresh BDF or ARK history).
   IntegratorSnapshot snapshot() const final;
@@ -119,12 +107,14 @@ class SundialsIntegrator : public Integrator {
   /// Caps the next step (CVODE, IDA: explicit contact stability; ARKStep uses its stability
   /// function instead and ignores this).
   virtual void set_step_cap(double /*h_max*/) {}
-  /// y_ was changed at time t (quaternions renormalised): restart the solver from it. Called
-  /// only after enable_quaternion_renormalisation().
-  virtual void restart(double /*t*/) {}
-  /// arkode, ida: renormalise the quaternions in y_ after accepted steps whose drift exceeds
-  /// quaternion_renormalisation_threshold(), then restart().
-  void enable_quaternion_renormalisation();
+  /// y_ was rebased at time t: restart the solver from it (see the file comment).
+  virtual void restart(double t) = 0;
+  /// The solver's own counters since its last (re)initialisation, with its last step and order
+  /// where it has them; rhs_evaluations, the step range and the rebases are filled in by stats().
+  virtual SolverStats solver_counters() const = 0;
+  /// Adds solver_counters() to the banked ones: for a restart that zeroes them (CVodeReInit,
+  /// IDAReInit), called just before it.
+  void bank_counters();
 
   // Callback bodies shared by the adapters. They return 0, 1 (recoverable) or -1 (fatal).
   /// Runs body() under the three-way failure contract of SUNDIALS callbacks.
@@ -167,13 +157,12 @@ class SundialsIntegrator : public Integrator {
   EnergyLedger ledger_;
   LedgerPowers last_powers_;  ///< at the last accepted step's end
   double min_step_ = 0.0, max_step_ = 0.0;
-  std::int64_t renormalisations_ = 0;
 
  private:
   void update_ledger(double t_new, double t_old);
-  /// Renormalises y_'s quaternions if they drifted past the threshold; true if it did.
-  bool renormalise_if_drifted();
-  double renormalisation_threshold_ = 0.0;  ///< 0: off
+  /// Rebases y_ if some |theta| passed kRebaseAngle; true if it did.
+  bool rebase_if_turned();
+  SolverStats banked_;  ///< counters summed over the runs before each zeroing restart
   std::vector<double> scratch_, jacobian_base_;
 };
 

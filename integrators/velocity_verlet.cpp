@@ -79,9 +79,9 @@ void VelocityVerletIntegrator::step(double h) {
     // orientation first order for any body with unequal moments. One predictor step for q_mid
     // (a product of unit quaternions, unit to round-off: only its rotation is used).
     Vec3 w_half = start.solve(l_half);
-    const Quat q_mid = quat_exp(0.5 * h * w_half) * state_.q[i];
+    const Quat q_mid = turned(state_.q[i], 0.5 * h * w_half);
     w_half = WorldInertia(q_mid, moments, inverse).solve(l_half);
-    trial_.q[i] = unit(quat_exp(h * w_half) * state_.q[i]);
+    trial_.q[i] = unit(turned(state_.q[i], h * w_half));
     trial_.w[i] =
         WorldInertia(trial_.q[i], moments, inverse).solve(l_half + 0.5 * h * forces_.torque[i]);
   }

@@ -42,6 +42,23 @@ double jr_inverse_coefficient(double t2) {
 
 }  // namespace
 
+Mat3 left_jacobian(const Vec3& theta) {
+  // J_l = I + a [theta]x + b [theta]x^2, a = (1 - cos t) / t^2, b = (t - sin t) / t^3; below
+  // t = 0.1 by their Taylor series to t^8 (next terms below 3e-19).
+  const double t2 = theta.squaredNorm();
+  double a, b;
+  if (t2 < 1e-2) {
+    a = 0.5 - t2 * (1.0 / 24 - t2 * (1.0 / 720 - t2 * (1.0 / 40320 - t2 / 3628800)));
+    b = 1.0 / 6 - t2 * (1.0 / 120 - t2 * (1.0 / 5040 - t2 * (1.0 / 362880 - t2 / 39916800)));
+  } else {
+    const double t = std::sqrt(t2), sh = std::sin(0.5 * t);
+    a = 2.0 * sh * sh / t2;  // 1 - cos t = 2 sin^2(t/2), without cancellation
+    b = (t - std::sin(t)) / (t2 * t);
+  }
+  const Mat3 k = skew(theta);
+  return Mat3::Identity() + a * k + b * k * k;
+}
+
 Mat3 right_jacobian_inverse(const Vec3& theta) {
   const Mat3 k = skew(theta);
   const double c = jr_inverse_coefficient(theta.squaredNorm());  // coefficient of skew(theta)^2

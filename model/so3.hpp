@@ -51,6 +51,14 @@ inline Quat quat_exp(const Vec3& phi) {
   return Quat(c, k * phi.x(), k * phi.y(), k * phi.z());
 }
 
+/// The one increment of an orientation, in every integrator and linearisation here: q turned
+/// by the world-frame rotation vector dtheta (rad), exp(dtheta) q. A body's state delta is 6
+/// entries, (dx, dtheta): x + dx and turned(q, dtheta). Unit to round-off for a unit q (a
+/// product of unit quaternions).
+inline Quat turned(const Quat& q, const Vec3& dtheta) {
+  return quat_exp(dtheta) * q;
+}
+
 /// Logarithm: quaternion (normalised first) -> rotation vector, |theta| <= pi (the short way
 /// round).
 Vec3 quat_log(const Quat& q);
@@ -70,6 +78,10 @@ inline Vec3 quat_log_unit(const Quat& q) {
       (1.0 + s2 * (1.0 / 6.0 + s2 * (3.0 / 40.0 + s2 * (5.0 / 112.0 + s2 * (35.0 / 1152.0)))));
   return (q.w() < 0.0 ? -k : k) * q.vec();  // q and -q are the same rotation
 }
+
+/// Left Jacobian of SO(3), J_l(theta) = Jr(theta)^T: the world angular velocity of
+/// exp(theta(t)) q_ref is J_l(theta) theta'.
+Mat3 left_jacobian(const Vec3& theta);
 
 /// Inverse of the right Jacobian of SO(3): log(exp(theta) exp(eps)) = theta + Jr^-1(theta) eps
 /// to first order in eps. Finite for |theta| < 2 pi.

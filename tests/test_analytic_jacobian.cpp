@@ -1,8 +1,8 @@
 // The analytic Jacobian of the rigid-body ODE (integrators/analytic_jacobian.hpp) against its
 // oracle, BlockJacobian::fill (colour-compressed finite differences), on a bent, moving,
-// tumbling clamped fiber with a dead load, with quaternions off the unit sphere and with every
-// motion constraint; and cvode (and ida, arkode) with the analytic Jacobian against the same
-// method with the finite-difference one on the shipped cantilever case.
+// tumbling clamped fiber with a dead load, with the rotation-vector unknowns up to 1.4 rad from
+// their references and with every motion constraint; and cvode (and ida, arkode) with the analytic
+// Jacobian against the same method with the finite-difference one on the shipped cantilever case.
 #include "integrators/analytic_jacobian.hpp"
 
 #include <gtest/gtest.h>
@@ -79,10 +79,9 @@ State bent_tumbling_state(const DemSystem& sys, std::mt19937& rng) {
   return s;
 }
 
-/// Kind of an unknown within its body: 0 x, 1 q, 2 v, 3 w.
+/// Kind of an unknown within its body: 0 x, 1 theta, 2 v, 3 w.
 int kind(std::size_t unknown) {
-  const std::size_t r = unknown % kBodyStride;
-  return r < 3 ? 0 : r < 7 ? 1 : r < 10 ? 2 : 3;
+  return static_cast<int>(unknown % kBodyStride) / 3;
 }
 
 /// Compares two value arrays of the pattern: |a - ref| <= rtol |ref| + floor m, m the largest
@@ -137,18 +136,32 @@ std::vector<double> central_oracle(const BlockJacobian& jac, RigidBodyOde& ode, 
 }
 
 /// Analytic against the central-difference oracle (1e-6) and against the forward-difference
-/// fill the integrators used so far (typical = atol / rtol, quaternions 1; 1e-4 above its
-/// round-off floor), at time t inside the load ramp.
+/// fill the integrators use (typical = atol / rtol, rotations 1; 1e-4 above its round-off
+/// floor), at time t inside the load ramp. y stands for s with every body's rotation vector
+/// random, up to 1.4 rad (kRebaseAngle is pi/2), so that the J_l(theta) terms are exercised.
 void check_against_oracles(DemSystem& sys, const State& s, const std::string& what) {
   RigidBodyOde ode(sys);
   const BlockJacobian jac(sys.body_count(), sys.implicit_coupling());
   const std::size_t n = ode.size();
   const double t = 0.4;
   std::vector<double> y(n), f0(n);
-  pack_state(s, y.data());
+  std::mt19937 rng(97);
+  std::vector<Vec3> theta(s.size());
+  State references = s;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    theta[i] = test::random_rotation_vector(rng, 1.4);
+    references.q[i] = turned(s.q[i], -theta[i]);
+  }
+  ode.pack(references, y.data());
+  for (std::size_t i = 0; i < s.size(); ++i)
+    for (int k = 0; k < 3; ++k) y[i * kBodyStride + 3 + k] = theta[i][k];
+  State unpacked(s.size());
+  ode.unpack(y.data(), unpacked);
+  for (std::size_t i = 0; i < s.size(); ++i)
+    ASSERT_LT(test::angle_between(unpacked.q[i], s.q[i]), 1e-14) << what;
   ode.rhs(t, y.data(), f0.data(), false);
 
-  AnalyticJacobian analytic(sys, jac);
+  AnalyticJacobian analytic(ode, jac);
   std::vector<double> values(jac.nonzeros(), std::nan(""));
   ASSERT_TRUE(analytic.fill(t, y.data(), values.data()));
   for (double v : values) ASSERT_TRUE(std::isfinite(v)) << what;

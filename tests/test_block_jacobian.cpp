@@ -86,11 +86,12 @@ TEST(BlockJacobian, PatternOfTwoFibers) {
   const Pairs coupling = sys.implicit_coupling();
   ASSERT_EQ(coupling.size(), 4u + 3u);
   const BlockJacobian jac(sys.body_count(), coupling);
-  const auto n = static_cast<BlockJacobian::Index>(13 * sys.body_count());
+  const auto n = static_cast<BlockJacobian::Index>(kBodyStride * sys.body_count());
   EXPECT_EQ(jac.size(), n);
   EXPECT_EQ(jac.colours(), 3);
   EXPECT_EQ(jac.nonzeros(),
-            169 * static_cast<BlockJacobian::Index>(sys.body_count() + 2 * coupling.size()));
+            kBodyStride * kBodyStride *
+                static_cast<BlockJacobian::Index>(sys.body_count() + 2 * coupling.size()));
 
   const auto& colptr = jac.column_pointers();
   const auto& rows = jac.row_indices();
@@ -131,19 +132,20 @@ TEST(BlockJacobian, ColouringIsDistanceTwo) {
   const Pairs coupling = {{0, 1}, {1, 2}, {2, 3}, {3, 4}, {5, 6}, {6, 7}, {7, 8}, {1, 6}};
   const BlockJacobian jac(bodies, coupling);
   // Recover each body's colour by counting the rhs calls in which its unknowns are perturbed.
-  std::vector<double> y(13 * bodies, 0.0), f0(13 * bodies, 0.0), typical(13 * bodies, 1.0);
+  std::vector<double> y(kBodyStride * bodies, 0.0), f0(kBodyStride * bodies, 0.0),
+      typical(kBodyStride * bodies, 1.0);
   std::vector<double> values(jac.nonzeros());
   std::vector<std::vector<int>> perturbed_in(bodies);
   int call = 0;
   jac.fill(
       [&](const double* yy, double* ff) {
         for (std::size_t b = 0; b < bodies; ++b)
-          if (yy[13 * b] != 0.0) perturbed_in[b].push_back(call);
-        std::fill(ff, ff + 13 * bodies, 0.0);
+          if (yy[kBodyStride * b] != 0.0) perturbed_in[b].push_back(call);
+        std::fill(ff, ff + kBodyStride * bodies, 0.0);
         ++call;
       },
       y.data(), f0.data(), typical, values.data());
-  EXPECT_EQ(call, 13 * jac.colours());
+  EXPECT_EQ(call, kBodyStride * jac.colours());
   std::vector<int> colour(bodies);
   for (std::size_t b = 0; b < bodies; ++b) {
     ASSERT_EQ(perturbed_in[b].size(), 1u);
@@ -163,21 +165,23 @@ TEST(BlockJacobian, FillMatchesDenseFiniteDifferences) {
   const std::size_t n = ode.size();
   const double t = 0.4;  // inside the load ramp
   std::vector<double> y(n), f0(n);
-  pack_state(s, y.data());
+  ode.pack(s, y.data());
   ode.rhs(t, y.data(), f0.data(), false);
 
   IntegratorSettings settings;
   const std::vector<double> atol =
       tolerance_vector(sys.body_count(), resolve_tolerances(settings, sys));
   std::vector<double> typical(n);
-  for (std::size_t i = 0; i < n; ++i) typical[i] = atol[i] / settings.rtol;
+  // (as the integrators take them: rotations on a 1 rad scale)
+  for (std::size_t i = 0; i < n; ++i)
+    typical[i] = i % kBodyStride / 3 == 1 ? 1.0 : atol[i] / settings.rtol;
 
   const BlockJacobian jac(sys.body_count(), sys.implicit_coupling());
   std::vector<double> values(jac.nonzeros(), std::nan(""));
   const long before = ode.evaluations();
   jac.fill([&](const double* yy, double* ff) { ode.rhs(t, yy, ff, false); }, y.data(), f0.data(),
            typical, values.data());
-  EXPECT_EQ(ode.evaluations() - before, 13 * jac.colours());
+  EXPECT_EQ(ode.evaluations() - before, kBodyStride * jac.colours());
   for (double v : values) ASSERT_TRUE(std::isfinite(v));
 
   Eigen::MatrixXd sparse = Eigen::MatrixXd::Zero(n, n);
@@ -225,11 +229,11 @@ TEST(BlockJacobian, FillMatchesDenseFiniteDifferences) {
   }
   // The x' = v rows are known in closed form: a check of the reference.
   for (std::size_t b = 0; b < sys.body_count(); ++b)
-    for (int k = 0; k < 3; ++k) EXPECT_NEAR(dense(13 * b + k, 13 * b + 7 + k), 1.0, 1e-9);
-  std::vector<double> f_scale(n);  // largest |f| of the row's body and kind (x, q, v or w)
+    for (int k = 0; k < 3; ++k)
+      EXPECT_NEAR(dense(kBodyStride * b + k, kBodyStride * b + 6 + k), 1.0, 1e-9);
+  std::vector<double> f_scale(n);  // largest |f| of the row's body and kind (x, theta, v or w)
   for (std::size_t i = 0; i < n; ++i) {
-    const std::size_t r = i % 13, first = i - r + (r < 3 ? 0 : r < 7 ? 3 : r < 10 ? 7 : 10);
-    const std::size_t last = i - r + (r < 3 ? 3 : r < 7 ? 7 : r < 10 ? 10 : 13);
+    const std::size_t r = i % kBodyStride, first = i - r + 3 * (r / 3), last = first + 3;
     for (std::size_t k = first; k < last; ++k) f_scale[i] = std::max(f_scale[i], std::abs(f0[k]));
   }
   int compared = 0, significant = 0;

@@ -100,6 +100,39 @@ TEST(So3, RightJacobianInverseMatchesFiniteDifferences) {
     check(angle * test::random_unit(rng));
 }
 
+// exp(theta + eps) = exp(J_l(theta) eps) exp(theta) + O(eps^2): the world rotation of a change
+// of theta, checked column by column with central differences, on both sides of the series
+// switch (|theta| = 0.1) and up to pi; and J_l = Jr^T = (Jr^-1)^-T.
+TEST(So3, LeftJacobianMatchesFiniteDifferences) {
+  std::mt19937 rng(17);
+  auto check = [](const Vec3& theta) {
+    const Mat3 jl = left_jacobian(theta);
+    const double h = 1e-6;
+    const Quat base_inverse = quat_exp(theta).conjugate();
+    for (int k = 0; k < 3; ++k) {
+      const Vec3 e = h * Vec3::Unit(k);
+      const Vec3 plus = quat_log(quat_exp(theta + e) * base_inverse);
+      const Vec3 minus = quat_log(quat_exp(theta - e) * base_inverse);
+      const Vec3 fd = (plus - minus) / (2.0 * h);
+      EXPECT_LT((fd - jl.col(k)).norm(), 1e-8)
+          << "theta = " << theta.transpose() << " column " << k;
+    }
+    EXPECT_LT((jl * right_jacobian_inverse(theta).transpose() - Mat3::Identity()).norm(), 1e-14)
+        << theta.transpose();
+  };
+  for (int i = 0; i < 100; ++i) check(test::random_rotation_vector(rng, kPi - 0.05));
+  for (const double angle : {0.0, 1e-8, 1e-3, 0.1 * (1 - 1e-9), 0.1 * (1 + 1e-9), 1.0, 3.0})
+    check(angle * test::random_unit(rng));
+  // The closed form at the series switch: a = (1 - cos t)/t^2 and b = (t - sin t)/t^3 agree
+  // with it to round-off on the series' side.
+  const double t = 0.0999999;
+  const Vec3 th = t * Vec3(1, 2, 3).normalized();
+  const Mat3 k = skew(th);
+  const Mat3 closed =
+      Mat3::Identity() + (1 - std::cos(t)) / (t * t) * k + (t - std::sin(t)) / (t * t * t) * k * k;
+  EXPECT_LT((left_jacobian(th) - closed).norm(), 1e-13);
+}
+
 // Jr^-T m without the matrix is the matrix's product.
 TEST(So3, RightJacobianInverseTransposeTimes) {
   std::mt19937 rng(16);

@@ -45,9 +45,9 @@ inline Quat random_quat(std::mt19937& rng) {
   return quat_exp(random_rotation_vector(rng, std::numbers::pi));
 }
 
-/// World-frame rotation increment: q -> exp(phi) q.
+/// World-frame rotation increment, q -> exp(phi) q (the integrators' turned()), normalised.
 inline Quat rotate_world(const Quat& q, const Vec3& phi) {
-  return (quat_exp(phi) * q).normalized();
+  return unit(turned(q, phi));
 }
 
 /// Rotation angle between two orientations, rad.
