@@ -43,6 +43,10 @@ def wall_ratios(result):
     for r in result.get("ratios", []):
         if r.get("wall_per_ms") is not None:
             out[r["ratio"]] = r["wall_per_ms"]
+    for name, value in list(out.items()):  # also as "explicit / imex": the goals
+        if " / explicit at " in name and value > 0.0:
+            method, rest = name.split(" / explicit at ", 1)
+            out[f"explicit / {method} at {rest}"] = 1.0 / value
     for s in result.get("thread_speedups", []):
         if s.get("speedup") is not None:
             name = (f"{s['method']} speedup {s['threads_from']} -> {s['threads_to']} threads "

@@ -91,7 +91,12 @@ class WorldInertia {
     // (the rotation only where it is used: the integrators form one of these per body several
     // times a step)
     if (symmetric_) [[likely]] {
-      axis_ = body_z_axis(q);
+      // (the axis as three scalars: as a Vec3 member GCC built it on the stack and read it back
+      // with a wider load than it was stored with, a store-forwarding stall that perf showed in
+      // imex's trial state; measured gain small, 1 to 2 % on the colliding bed)
+      ax_ = 2.0 * (q.x() * q.z() + q.w() * q.y());
+      ay_ = 2.0 * (q.y() * q.z() - q.w() * q.x());
+      az_ = 1.0 - 2.0 * (q.x() * q.x() + q.y() * q.y());
     } else {
       rotation_ = q.toRotationMatrix();
     }
@@ -99,26 +104,31 @@ class WorldInertia {
   /// I_w w
   Vec3 times(const Vec3& w) const {
     if (symmetric_) [[likely]]
-      return moments_.x() * w + ((moments_.z() - moments_.x()) * axis_.dot(w)) * axis_;
-    return rotated(moments_, w);
+      return along_axis(moments_.x(), moments_.z() - moments_.x(), w);
+    return rotated(rotation_, moments_, w);
   }
   /// I_w^-1 l (zero components where a moment is zero)
   Vec3 solve(const Vec3& l) const {
     if (symmetric_) [[likely]]
-      return inverse_.x() * l + ((inverse_.z() - inverse_.x()) * axis_.dot(l)) * axis_;
-    return rotated(inverse_, l);
+      return along_axis(inverse_.x(), inverse_.z() - inverse_.x(), l);
+    return rotated(rotation_, inverse_, l);
   }
 
  private:
+  /// a v + b (e.v) e, e the body axis
+  Vec3 along_axis(double a, double b, const Vec3& v) const {
+    const double k = b * (ax_ * v.x() + ay_ * v.y() + az_ * v.z());
+    return Vec3(a * v.x() + k * ax_, a * v.y() + k * ay_, a * v.z() + k * az_);
+  }
   /// R diag(d) R^T v, for the bodies that are not axisymmetric (out of line: rare).
-  [[gnu::noinline]] Vec3 rotated(const Vec3& d, const Vec3& v) const {
-    return rotation_ * d.cwiseProduct(rotation_.transpose() * v);
+  [[gnu::noinline]] static Vec3 rotated(const Mat3& r, const Vec3& d, const Vec3& v) {
+    return r * d.cwiseProduct(r.transpose() * v);
   }
 
   Vec3 moments_ = Vec3::Zero(), inverse_ = Vec3::Zero();
   bool symmetric_ = true;
-  Vec3 axis_ = Vec3::UnitZ();
-  Mat3 rotation_;  ///< where not symmetric_
+  double ax_ = 0.0, ay_ = 0.0, az_ = 1.0;  ///< the body z axis in the world, where symmetric_
+  Mat3 rotation_;                          ///< where not symmetric_
 };
 
 /// Kinetic energy (J) of all bodies.
