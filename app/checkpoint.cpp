@@ -57,6 +57,8 @@ SolverStats read_stats(const JsonReader& r, const json& j) {
   // (absent from checkpoints written before the orientation unknowns were rotation vectors)
   s.orientation_rebases =
       j.contains("orientation_rebases") ? r.integer64(j, "orientation_rebases", w) : 0;
+  s.run_linearisations =
+      j.contains("run_linearisations") ? r.integer64(j, "run_linearisations", w) : 0;
   s.last_step = r.number(j, "last_step", w);
   s.min_step = r.number(j, "min_step", w);
   s.max_step = r.number(j, "max_step", w);

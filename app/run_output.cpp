@@ -47,6 +47,7 @@ nlohmann::json solver_statistics_json(const SolverStats& s) {
           {"newton_run_iterations", s.newton_run_iterations},
           {"stability_limited_steps", s.stability_limited_steps},
           {"orientation_rebases", s.orientation_rebases},
+          {"run_linearisations", s.run_linearisations},
           {"last_step", s.last_step},
           {"min_step", s.min_step},
           {"max_step", s.max_step},

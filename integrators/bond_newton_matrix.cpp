@@ -243,6 +243,31 @@ void BondNewtonMatrix::set_owned(std::size_t first, std::size_t last) {
   owned_first_ = first, owned_last_ = last;
 }
 
+void BondNewtonMatrix::form_block(std::size_t k, const State& s, double c_damping,
+                                  double c_stiffness) {
+  const Block& b = blocks_[k];
+  const auto& inertia = system_.inertia();
+  const std::vector<Mat6>& projector = projectors_;
+  Mat6 block = c_damping * b.damping + c_stiffness * b.stiffness;
+  // (free bodies, the usual case, project by the identity: skipped, the same numbers)
+  if (!free_[b.row] || !free_[b.col]) block = projector[b.row] * block * projector[b.col];
+  if (b.row == b.col) {
+    const BodyInertia& in = inertia[b.row];
+    if (free_[b.row]) {
+      block.topLeftCorner<3, 3>().diagonal().array() += in.mass;
+      block.bottomRightCorner<3, 3>() += world_inertia(s.q[b.row], in.moments);
+    } else {
+      Mat6 mass = Mat6::Zero();
+      if (in.motion != Motion::fixed) {
+        mass.topLeftCorner<3, 3>() = in.mass * Mat3::Identity();
+        mass.bottomRightCorner<3, 3>() = world_inertia(s.q[b.row], in.moments);
+      }
+      block += projector[b.row] * mass * projector[b.row] + (Mat6::Identity() - projector[b.row]);
+    }
+  }
+  s_blocks_[k] = block;
+}
+
 void BondNewtonMatrix::factorise(const State& s, double c_damping, double c_stiffness) {
   const auto& inertia = system_.inertia();
   const auto owned = [&](std::size_t i) { return i >= owned_first_ && i < owned_last_; };
@@ -254,33 +279,14 @@ void BondNewtonMatrix::factorise(const State& s, double c_damping, double c_stif
       free_[i] = inertia[i].motion == Motion::free;
     }
   }
-  const std::vector<Mat6>& projector = projectors_;
   // Every block and every fiber's LU is its own: in parallel, the same numbers at every thread
   // count.
   const auto block_count = static_cast<std::ptrdiff_t>(blocks_.size());
 #pragma omp parallel for schedule(static) if (block_count > 1536)
   for (std::ptrdiff_t k = 0; k < block_count; ++k) {
-    const Block& b = blocks_[static_cast<std::size_t>(k)];
     // (owned rows couple to owned columns only: the owned bodies are whole runs)
-    if (!owned(b.row)) continue;
-    Mat6 block = c_damping * b.damping + c_stiffness * b.stiffness;
-    // (free bodies, the usual case, project by the identity: skipped, the same numbers)
-    if (!free_[b.row] || !free_[b.col]) block = projector[b.row] * block * projector[b.col];
-    if (b.row == b.col) {
-      const BodyInertia& in = inertia[b.row];
-      if (free_[b.row]) {
-        block.topLeftCorner<3, 3>().diagonal().array() += in.mass;
-        block.bottomRightCorner<3, 3>() += world_inertia(s.q[b.row], in.moments);
-      } else {
-        Mat6 mass = Mat6::Zero();
-        if (in.motion != Motion::fixed) {
-          mass.topLeftCorner<3, 3>() = in.mass * Mat3::Identity();
-          mass.bottomRightCorner<3, 3>() = world_inertia(s.q[b.row], in.moments);
-        }
-        block += projector[b.row] * mass * projector[b.row] + (Mat6::Identity() - projector[b.row]);
-      }
-    }
-    s_blocks_[static_cast<std::size_t>(k)] = block;
+    if (!owned(blocks_[static_cast<std::size_t>(k)].row)) continue;
+    form_block(static_cast<std::size_t>(k), s, c_damping, c_stiffness);
   }
   ++factorisations_;
   if (tridiagonal_) {
@@ -314,6 +320,30 @@ void BondNewtonMatrix::factorise(const State& s, double c_damping, double c_stif
   if (!klu_->numeric)
     throw std::runtime_error("imex: KLU factorisation of the bond Newton matrix failed (status " +
                              std::to_string(common.status) + ")");
+}
+
+bool BondNewtonMatrix::relinearise_run(double t, const State& s, std::size_t first,
+                                       std::size_t last, double c_damping, double c_stiffness) {
+  if (!tridiagonal_ || projectors_.empty() || first < owned_first_ || last > owned_last_ ||
+      !system_.implicit_linearisation_of(t, s, first, last, run_analytic_))
+    return false;
+  for (std::size_t j = first; j < last; ++j)
+    for (const int k : neighbour_block_[j]) {
+      Block& b = blocks_[static_cast<std::size_t>(k)];
+      b.stiffness.setZero(), b.damping.setZero();
+    }
+  for (const LinearisationBlock& l : run_analytic_) {
+    const int k = l.row >= first && l.row < last ? block_index(l.row, l.col) : -1;
+    if (k < 0) throw std::logic_error("imex: run linearisation block outside the run");
+    blocks_[static_cast<std::size_t>(k)].stiffness += l.stiffness;
+    blocks_[static_cast<std::size_t>(k)].damping += l.damping;
+  }
+  for (std::size_t j = first; j < last; ++j)
+    for (const int k : neighbour_block_[j])
+      form_block(static_cast<std::size_t>(k), s, c_damping, c_stiffness);
+  factorise_run(first, last);
+  ++run_linearisations_;
+  return true;
 }
 
 void BondNewtonMatrix::factorise_run(std::size_t first, std::size_t last) {

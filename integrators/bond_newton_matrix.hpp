@@ -56,6 +56,13 @@ class BondNewtonMatrix {
   /// Forms S with the last K and C and the masses at orientation s.q, and factorises it.
   /// Throws std::runtime_error when KLU fails (a singular matrix).
   void factorise(const State& s, double c_damping, double c_stiffness);
+  /// One of independent_runs() alone, on the block-tridiagonal path (one fiber): recomputes its
+  /// K and C about (t, s) from MechanicalSystem::implicit_linearisation_of and refactorises its
+  /// part of S with (c_damping, c_stiffness), which must be those of the last factorise(); the
+  /// other runs keep theirs. false, nothing changed: not offered (no tridiagonal path, or the
+  /// system has no per-range linearisation); the caller then relinearises everything.
+  bool relinearise_run(double t, const State& s, std::size_t first, std::size_t last,
+                       double c_damping, double c_stiffness);
   /// Solves S x = b in place; b has 6 entries per body. A back-end solve that does not converge
   /// throws RecoverableEvaluationError (the step is retried shorter); a back-end failure,
   /// LinearSolverError.
@@ -77,6 +84,8 @@ class BondNewtonMatrix {
   std::int64_t linear_failures() const { return linear_failures_; }
 
   std::int64_t linearisations() const { return linearisations_; }
+  /// relinearise_run() calls that changed a run.
+  std::int64_t run_linearisations() const { return run_linearisations_; }
   std::int64_t factorisations() const { return factorisations_; }
   std::int64_t force_evaluations() const { return force_evaluations_; }
 
@@ -85,6 +94,8 @@ class BondNewtonMatrix {
   void finite_difference_linearisation(double t, const State& s);
   /// The block LU of run [first, last) of the tridiagonal path (factorise()).
   void factorise_run(std::size_t first, std::size_t last);
+  /// S block k (blocks_ order) from K, C and the masses at s.q, into s_blocks_[k].
+  void form_block(std::size_t k, const State& s, double c_damping, double c_stiffness);
   /// Index of block (row body i, column body j) in blocks_, or -1.
   int block_index(std::size_t i, std::size_t j) const;
 
@@ -123,6 +134,8 @@ class BondNewtonMatrix {
   std::vector<Mat6> inverses_;      ///< D'_i^-1
   std::vector<Mat6> multipliers_;
   std::int64_t linearisations_ = 0, factorisations_ = 0, force_evaluations_ = 0;
+  std::int64_t run_linearisations_ = 0;
+  std::vector<LinearisationBlock> run_analytic_;  ///< relinearise_run()'s blocks
 };
 
 }  // namespace fiberdem

@@ -29,6 +29,11 @@ constexpr double inf = std::numeric_limits<double>::infinity();
 /// fiber iterate twice: 0.70 s per ms.
 constexpr double step_hysteresis = 0.1;
 constexpr int max_newton_iterations = 8;
+/// The Newton sweep (from 0) at which the iteration is slow: where fibers iterate on their own,
+/// each fiber still iterating there is relinearised alone before the next step, else the whole
+/// matrix. (Relinearising every fiber that needs a third evaluation instead, sweep 2: 10 times
+/// as many fiber relinearisations, fewer sweeps, slower; sweep 1: 100 times, twice as slow.)
+constexpr int slow_iteration = 3;
 constexpr int max_step_halvings = 6;
 
 /// Angular acceleration I_w^-1 t (inertia: I_w at the body's orientation); zero for bodies
@@ -151,6 +156,7 @@ class ImexNewmarkIntegrator final : public Integrator {
   SolverStats stats() const override {
     SolverStats s = stats_;
     s.jacobian_evaluations = newton_.linearisations();
+    s.run_linearisations = newton_.run_linearisations();
     s.linear_setups = newton_.factorisations();
     s.linear_iterations = newton_.linear_iterations();
     s.linear_failures = newton_.linear_failures();
@@ -258,6 +264,27 @@ class ImexNewmarkIntegrator final : public Integrator {
                         t_, h, max_step_halvings),
             t_);
       h *= 0.5;
+    }
+  }
+
+  /// Relinearises and refactorises the slow runs of the last step alone, about the trial state
+  /// of the predictor of a step of h (factorised already): one fiber that converged slowly
+  /// (4 or more evaluations) no longer relinearises all 300 of a bed (57 relinearisations of the
+  /// whole colliding bed at E_b = 1e10 took 7 % of the run). Where the matrix cannot do one run
+  /// alone, everything is relinearised, as before.
+  void relinearise_slow_runs(double h) {
+    const double two_over_h = 2.0 / h, h2 = 0.25 * h * h;
+    for (const std::size_t g : slow_runs_) {
+      const auto [first, last] = runs_[g];
+      for (std::size_t i = first; i < last; ++i) trial_body(two_over_h, i, false);
+      if (!newton_.relinearise_run(t_ + h, trial_, first, last, 0.5 * h, h2)) {
+        trial_state(h);
+        newton_.linearise(t_ + h, trial_);
+        newton_.factorise(state_, 0.5 * h, h2);
+        rate_ = 1.0;
+        fresh_ = true;
+        return;
+      }
     }
   }
 
@@ -546,8 +573,9 @@ class ImexNewmarkIntegrator final : public Integrator {
             fmt::format("non-finite bond force on body {}", non_finite));
       return finish_step(h, true);
     }
-    if (need_linearisation_ || h != h_factorised_) {
-      if (need_linearisation_ || !linearised_) {
+    const bool relinearise_all = need_linearisation_ || !linearised_;
+    if (relinearise_all || h != h_factorised_) {
+      if (relinearise_all) {
         trial_state(h);
         newton_.linearise(t_ + h, trial_);
         rate_ = 1.0;
@@ -558,6 +586,8 @@ class ImexNewmarkIntegrator final : public Integrator {
       newton_.factorise(state_, 0.5 * h, h2);
       h_factorised_ = h;
     }
+    if (!relinearise_all && !slow_runs_.empty()) relinearise_slow_runs(h);
+    slow_runs_.clear();
     bool converged = false;
     const std::size_t runs = runs_.size();
     for (int attempt = 0; attempt < 2 && !converged; ++attempt) {
@@ -568,7 +598,10 @@ class ImexNewmarkIntegrator final : public Integrator {
       for (std::size_t g = 0; g < runs; ++g) active_[g] = g;
       run_previous_.assign(runs, inf);
       run_largest_.assign(runs, 0.0);
+      slow_runs_.clear();
       for (int it = 0; it < max_newton_iterations; ++it) {
+        // (the runs that need a fourth evaluation: relinearised before the next step)
+        if (it == slow_iteration) slow_runs_.assign(active_.begin(), active_.end());
         ++stats_.rhs_evaluations;
         ++stats_.newton_iterations;
         double active = static_cast<double>(active_.size());
@@ -626,7 +659,10 @@ class ImexNewmarkIntegrator final : public Integrator {
         stats_.newton_run_iterations += static_cast<std::int64_t>(active);
         if (still == 0.0) {
           converged = true;
-          if (it >= 3) need_linearisation_ = true;  // slow: relinearise before the next step
+          // Slow: relinearise before the next step, only the slow runs where they are fibers
+          // of their own (their bond systems couple to no other; relinearise_slow_runs()).
+          if (it >= slow_iteration && (!by_run_ || collective_)) need_linearisation_ = true;
+          if (need_linearisation_) slow_runs_.clear();
           break;
         }
         if (diverging) break;
@@ -773,8 +809,9 @@ class ImexNewmarkIntegrator final : public Integrator {
   /// Distributed with a back-end: the one run of this rank's bodies solves collectively, so
   /// every rank iterates until all have converged (the norms are the largest over the ranks).
   bool collective_ = false;
-  std::vector<double> exchange_;     ///< a distributed run's forces, 6 per body
-  std::vector<std::size_t> active_;  ///< runs still iterating
+  std::vector<double> exchange_;        ///< a distributed run's forces, 6 per body
+  std::vector<std::size_t> active_;     ///< runs still iterating
+  std::vector<std::size_t> slow_runs_;  ///< runs of the last step that reached slow_iteration
   std::vector<double> run_norm_, run_previous_, run_largest_;
   std::vector<ForcePowers> run_powers_;
   /// s: steps up to this take the bonds explicitly (0: never, integrator.implicit_bonds)

@@ -108,6 +108,9 @@ struct SolverStats {
   std::int64_t explicit_substeps = 0;
   std::int64_t explicit_bond_steps = 0;  ///< imex: steps that took the bonds explicitly
   std::int64_t stability_limited_steps = 0;
+  /// imex: relinearisations of one fiber's bonds alone (it converged slowly), next to the whole
+  /// system's in jacobian_evaluations
+  std::int64_t run_linearisations = 0;
   /// cvode, ida, arkode: moves of the orientation unknowns' references (each a solver restart;
   /// rigid_body_ode.hpp)
   std::int64_t orientation_rebases = 0;

@@ -41,6 +41,7 @@ SolverStats combine_stats(const SolverStats& earlier, const SolverStats& later) 
   s.newton_run_iterations += earlier.newton_run_iterations;
   s.stability_limited_steps += earlier.stability_limited_steps;
   s.orientation_rebases += earlier.orientation_rebases;
+  s.run_linearisations += earlier.run_linearisations;
   if (earlier.min_step > 0.0)
     s.min_step =
         later.min_step > 0.0 ? std::min(earlier.min_step, later.min_step) : earlier.min_step;

@@ -137,10 +137,7 @@ void DemSystem::implicit_forces(double t, const State& s, Forces& out) const {
   out.external_power = powers.external;
 }
 
-bool DemSystem::implicit_forces_of(double t, const State& s, std::size_t first, std::size_t last,
-                                   Forces& out, ForcePowers& powers) const {
-  // The range's bonds in bond order, so that each body sums them as implicit_forces() does.
-  thread_local std::vector<int> bonds;
+void DemSystem::bonds_of_range(std::size_t first, std::size_t last, std::vector<int>& bonds) const {
   bonds.clear();
   for (std::size_t i = first; i < last && i < bonds_of_body_.size(); ++i)
     for (const int k : bonds_of_body_[i]) {
@@ -152,6 +149,13 @@ bool DemSystem::implicit_forces_of(double t, const State& s, std::size_t first, 
       if (static_cast<std::size_t>(owner) == i) bonds.push_back(k);
     }
   std::sort(bonds.begin(), bonds.end());
+}
+
+bool DemSystem::implicit_forces_of(double t, const State& s, std::size_t first, std::size_t last,
+                                   Forces& out, ForcePowers& powers) const {
+  // The range's bonds in bond order, so that each body sums them as implicit_forces() does.
+  thread_local std::vector<int> bonds;
+  bonds_of_range(first, last, bonds);
   for (std::size_t i = first; i < last; ++i) out.force[i].setZero(), out.torque[i].setZero();
   powers = {};
   for (const int k : bonds) {
@@ -166,40 +170,62 @@ bool DemSystem::implicit_forces_of(double t, const State& s, std::size_t first, 
   return true;
 }
 
+void DemSystem::add_bond_linearisation(const State& s, const BondLink& link,
+                                       std::vector<LinearisationBlock>& out) const {
+  const BondLinearisation l = link.law.linearise(end_pose(s, link.body_a, link.fixed_a),
+                                                 end_pose(s, link.body_b, link.fixed_b));
+  const int ends[2] = {link.body_a, link.body_b};
+  for (int r = 0; r < 2; ++r)
+    for (int c = 0; c < 2; ++c)
+      if (ends[r] != BondLink::fixed && ends[c] != BondLink::fixed)
+        out.push_back({static_cast<std::size_t>(ends[r]), static_cast<std::size_t>(ends[c]),
+                       l.stiffness.block<6, 6>(6 * r, 6 * c), l.damping.block<6, 6>(6 * r, 6 * c)});
+}
+
+void DemSystem::add_damping_linearisation(const State& s, std::size_t i,
+                                          std::vector<LinearisationBlock>& out) const {
+  // Background damping F = -c m v, T = -c I_w w with I_w = R I R^T: dI_w = [dtheta]x I_w -
+  // I_w [dtheta]x, so -dT/dtheta = c (I_w [w]x - [I_w w]x). Gravity is constant.
+  const Mat3 iw = world_inertia(s.q[i], inertia_[i].moments);
+  LinearisationBlock b{i, i, Mat6::Zero(), Mat6::Zero()};
+  b.damping.topLeftCorner<3, 3>() = global_damping_ * inertia_[i].mass * Mat3::Identity();
+  b.damping.bottomRightCorner<3, 3>() = global_damping_ * iw;
+  b.stiffness.bottomRightCorner<3, 3>() = global_damping_ * (iw * skew(s.w[i]) - skew(iw * s.w[i]));
+  out.push_back(b);
+}
+
+void DemSystem::add_load_linearisation(double t, const State& s, const DeadLoad& load,
+                                       std::vector<LinearisationBlock>& out) const {
+  // T = (R r) x f + M: d(R r) = -[R r]x dtheta, so -dT/dtheta = -[f]x [R r]x.
+  const auto i = static_cast<std::size_t>(load.body);
+  const Vec3 lever = s.q[i].normalized() * load.anchor;
+  LinearisationBlock b{i, i, Mat6::Zero(), Mat6::Zero()};
+  b.stiffness.bottomRightCorner<3, 3>() = -skew(load.factor(t) * load.force) * skew(lever);
+  out.push_back(b);
+}
+
 bool DemSystem::implicit_linearisation(double t, const State& s,
                                        std::vector<LinearisationBlock>& out) const {
   out.clear();
-  for (const BondLink& link : bonds_) {
-    const BondLinearisation l = link.law.linearise(end_pose(s, link.body_a, link.fixed_a),
-                                                   end_pose(s, link.body_b, link.fixed_b));
-    const int ends[2] = {link.body_a, link.body_b};
-    for (int r = 0; r < 2; ++r)
-      for (int c = 0; c < 2; ++c)
-        if (ends[r] != BondLink::fixed && ends[c] != BondLink::fixed)
-          out.push_back({static_cast<std::size_t>(ends[r]), static_cast<std::size_t>(ends[c]),
-                         l.stiffness.block<6, 6>(6 * r, 6 * c),
-                         l.damping.block<6, 6>(6 * r, 6 * c)});
-  }
-  // Background damping F = -c m v, T = -c I_w w with I_w = R I R^T: dI_w = [dtheta]x I_w -
-  // I_w [dtheta]x, so -dT/dtheta = c (I_w [w]x - [I_w w]x). Gravity is constant.
+  for (const BondLink& link : bonds_) add_bond_linearisation(s, link, out);
   if (global_damping_ > 0.0)
-    for (std::size_t i = 0; i < body_count(); ++i) {
-      const Mat3 iw = world_inertia(s.q[i], inertia_[i].moments);
-      LinearisationBlock b{i, i, Mat6::Zero(), Mat6::Zero()};
-      b.damping.topLeftCorner<3, 3>() = global_damping_ * inertia_[i].mass * Mat3::Identity();
-      b.damping.bottomRightCorner<3, 3>() = global_damping_ * iw;
-      b.stiffness.bottomRightCorner<3, 3>() =
-          global_damping_ * (iw * skew(s.w[i]) - skew(iw * s.w[i]));
-      out.push_back(b);
-    }
-  for (const DeadLoad& load : loads_) {
-    // T = (R r) x f + M: d(R r) = -[R r]x dtheta, so -dT/dtheta = -[f]x [R r]x.
-    const auto i = static_cast<std::size_t>(load.body);
-    const Vec3 lever = s.q[i].normalized() * load.anchor;
-    LinearisationBlock b{i, i, Mat6::Zero(), Mat6::Zero()};
-    b.stiffness.bottomRightCorner<3, 3>() = -skew(load.factor(t) * load.force) * skew(lever);
-    out.push_back(b);
-  }
+    for (std::size_t i = 0; i < body_count(); ++i) add_damping_linearisation(s, i, out);
+  for (const DeadLoad& load : loads_) add_load_linearisation(t, s, load, out);
+  return true;
+}
+
+bool DemSystem::implicit_linearisation_of(double t, const State& s, std::size_t first,
+                                          std::size_t last,
+                                          std::vector<LinearisationBlock>& out) const {
+  out.clear();
+  thread_local std::vector<int> bonds;
+  bonds_of_range(first, last, bonds);
+  for (const int k : bonds) add_bond_linearisation(s, bonds_[static_cast<std::size_t>(k)], out);
+  if (global_damping_ > 0.0)
+    for (std::size_t i = first; i < last; ++i) add_damping_linearisation(s, i, out);
+  for (const DeadLoad& load : loads_)
+    if (static_cast<std::size_t>(load.body) >= first && static_cast<std::size_t>(load.body) < last)
+      add_load_linearisation(t, s, load, out);
   return true;
 }
 

@@ -128,6 +128,8 @@ class DemSystem final : public MechanicalSystem {
   /// Not pre-summed: one block per bond end pair, per damped body and per load.
   bool implicit_linearisation(double t, const State& s,
                               std::vector<LinearisationBlock>& out) const override;
+  bool implicit_linearisation_of(double t, const State& s, std::size_t first, std::size_t last,
+                                 std::vector<LinearisationBlock>& out) const override;
   PotentialEnergies potential_energies(double t, const State& s) const override;
   /// Velocity Verlet with damping at the predicted velocity is stable for
   /// h <= 2 / (g + sqrt(g^2 + w^2)); w^2 and g are Gershgorin bounds on lambda_max(M^-1 K) and
@@ -141,6 +143,16 @@ class DemSystem final : public MechanicalSystem {
 
  private:
   BondEndPose end_pose(const State& s, int body, const BondEndPose& fixed) const;
+  /// The bonds with a movable end in [first, last), each once, in bond order.
+  void bonds_of_range(std::size_t first, std::size_t last, std::vector<int>& bonds) const;
+  /// The linearisation blocks of one bond, of body i's background damping and of one dead
+  /// load, appended to out (implicit_linearisation's parts).
+  void add_bond_linearisation(const State& s, const BondLink& link,
+                              std::vector<LinearisationBlock>& out) const;
+  void add_damping_linearisation(const State& s, std::size_t i,
+                                 std::vector<LinearisationBlock>& out) const;
+  void add_load_linearisation(double t, const State& s, const DeadLoad& load,
+                              std::vector<LinearisationBlock>& out) const;
   /// Gravity, background damping and the dead loads of body i, added to out; powers likewise.
   void add_body_terms(double t, const State& s, std::size_t i, Forces& out,
                       ForcePowers& powers) const;

@@ -153,6 +153,16 @@ class MechanicalSystem {
                                       std::vector<LinearisationBlock>& /*out*/) const {
     return false;
   }
+
+  /// implicit_linearisation() of bodies [first, last) alone, for a range that no implicit force
+  /// couples to other bodies (as implicit_forces_of()): the blocks whose rows are in the range,
+  /// in the order implicit_linearisation() gives them, so that sums per block are the same.
+  /// false: not offered.
+  virtual bool implicit_linearisation_of(double /*t*/, const State& /*s*/, std::size_t /*first*/,
+                                         std::size_t /*last*/,
+                                         std::vector<LinearisationBlock>& /*out*/) const {
+    return false;
+  }
 };
 
 }  // namespace fiberdem

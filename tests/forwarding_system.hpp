@@ -38,6 +38,10 @@ class ForwardingSystem : public MechanicalSystem {
                               std::vector<LinearisationBlock>& out) const override {
     return s_.implicit_linearisation(t, s, out);
   }
+  bool implicit_linearisation_of(double t, const State& s, std::size_t first, std::size_t last,
+                                 std::vector<LinearisationBlock>& out) const override {
+    return s_.implicit_linearisation_of(t, s, first, last, out);
+  }
   PotentialEnergies potential_energies(double t, const State& s) const override {
     return s_.potential_energies(t, s);
   }

@@ -130,6 +130,72 @@ TEST(FiberRuns, ARunSolvesAloneAsInTheWholeSystem) {
   }
 }
 
+// One fiber's linearisation alone (implicit_linearisation_of) holds the blocks of the whole
+// system's in its rows, summed per block to the same numbers; and a matrix that relinearises
+// one fiber alone (relinearise_run) after that fiber moved solves as one relinearised whole.
+TEST(FiberRuns, AFibersLinearisationAloneIsTheWholes) {
+  Scene sc = make_scene();
+  std::vector<LinearisationBlock> all, part;
+  ASSERT_TRUE(sc.sys.implicit_linearisation(0.4, sc.state, all));
+  const BondNewtonMatrix matrix(sc.sys);
+  std::size_t covered = 0;
+  for (const auto& [first, last] : matrix.independent_runs()) {
+    ASSERT_TRUE(sc.sys.implicit_linearisation_of(0.4, sc.state, first, last, part));
+    std::vector<LinearisationBlock> expected;
+    for (const LinearisationBlock& b : all)
+      if (b.row >= first && b.row < last) expected.push_back(b);
+    ASSERT_EQ(part.size(), expected.size());
+    for (std::size_t k = 0; k < part.size(); ++k) {
+      EXPECT_EQ(part[k].row, expected[k].row);
+      EXPECT_EQ(part[k].col, expected[k].col);
+      EXPECT_EQ(part[k].stiffness, expected[k].stiffness) << k;
+      EXPECT_EQ(part[k].damping, expected[k].damping) << k;
+      EXPECT_TRUE(part[k].col >= first && part[k].col < last);
+    }
+    covered += part.size();
+  }
+  EXPECT_EQ(covered, all.size());
+}
+
+TEST(FiberRuns, ARunRelinearisedAloneSolvesAsTheWholeRelinearised) {
+  Scene sc = make_scene();
+  const double c_damping = 0.5e-4, c_stiffness = 0.25e-8;
+  BondNewtonMatrix alone(sc.sys), whole(sc.sys);
+  alone.linearise(0.4, sc.state);
+  alone.factorise(sc.state, c_damping, c_stiffness);
+  // The free fiber (the last run) bends and turns; the others stay.
+  const auto [first, last] = alone.independent_runs().back();
+  State moved = sc.state;
+  std::mt19937 rng(33);
+  for (std::size_t i = first; i < last; ++i) {
+    moved.x[i] += test::random_vec(rng, 1e-3);
+    moved.q[i] = test::rotate_world(moved.q[i], test::random_rotation_vector(rng, 0.3));
+    moved.w[i] = test::random_vec(rng, 20.0);
+  }
+  ASSERT_TRUE(alone.relinearise_run(0.4, moved, first, last, c_damping, c_stiffness));
+  EXPECT_EQ(alone.run_linearisations(), 1);
+  EXPECT_EQ(alone.linearisations(), 1);
+  whole.linearise(0.4, moved);
+  whole.factorise(moved, c_damping, c_stiffness);
+  std::vector<double> b(6 * sc.state.size());
+  for (double& x : b) x = test::uniform(rng, -1.0, 1.0);
+  std::vector<double> x_alone = b, x_whole = b;
+  alone.solve(x_alone);
+  whole.solve(x_whole);
+  for (std::size_t k = 0; k < b.size(); ++k)
+    EXPECT_EQ(x_alone[k], x_whole[k]) << k;  // the same blocks, the same LU
+  // Before the relinearisation the moved fiber's rows differ: the test sees the change.
+  BondNewtonMatrix stale(sc.sys);
+  stale.linearise(0.4, sc.state);
+  stale.factorise(moved, c_damping, c_stiffness);
+  std::vector<double> x_stale = b;
+  stale.solve(x_stale);
+  double largest = 0.0;
+  for (std::size_t k = 6 * first; k < 6 * last; ++k)
+    largest = std::max(largest, std::abs(x_stale[k] - x_whole[k]));
+  EXPECT_GT(largest, 1e-9);
+}
+
 /// Forwards everything to a DemSystem but implicit_forces_of: imex then iterates all bodies
 /// together, as one run.
 class WithoutRuns final : public test::ForwardingSystem {
