@@ -268,7 +268,55 @@ void BondNewtonMatrix::form_block(std::size_t k, const State& s, double c_dampin
   s_blocks_[k] = block;
 }
 
-void BondNewtonMatrix::factorise(const State& s, double c_damping, double c_stiffness) {
+void BondNewtonMatrix::keep_factorisations(std::size_t count, std::size_t byte_limit) {
+  if (!tridiagonal_) count = 1;
+  const std::size_t per = (s_blocks_.size() + 2 * bodies_) * sizeof(Mat6);
+  if (per > 0) count = std::min(count, std::max<std::size_t>(1, byte_limit / per));
+  kept_.resize(count > 0 ? count - 1 : 0);
+}
+
+bool BondNewtonMatrix::select_factorisation(double key, std::int64_t formed_after) {
+  ++uses_;
+  if (current_valid_ && current_key_ == key && current_formed_ >= formed_after) return true;
+  for (Kept& k : kept_) {
+    if (!k.valid || k.key != key || k.formed < formed_after) continue;
+    // Swap it in; the current one takes its place among the kept.
+    std::swap(k.s_blocks, s_blocks_);
+    std::swap(k.inverses, inverses_);
+    std::swap(k.multipliers, multipliers_);
+    std::swap(k.key, current_key_);
+    std::swap(k.formed, current_formed_);
+    k.valid = current_valid_;
+    k.used = uses_;
+    current_valid_ = true;
+    return true;
+  }
+  return false;
+}
+
+void BondNewtonMatrix::forget_factorisations() {
+  for (Kept& k : kept_) k.valid = false;
+}
+
+void BondNewtonMatrix::factorise(const State& s, double c_damping, double c_stiffness, double key,
+                                 std::int64_t now) {
+  ++uses_;
+  if (!kept_.empty() && current_valid_) {
+    // File the current factorisation away in the free or least recently used place, and
+    // factorise into that place's storage.
+    Kept* slot = &kept_.front();
+    for (Kept& k : kept_)
+      if (!k.valid || (slot->valid && k.used < slot->used)) slot = &k;
+    std::swap(slot->s_blocks, s_blocks_);
+    std::swap(slot->inverses, inverses_);
+    std::swap(slot->multipliers, multipliers_);
+    slot->key = current_key_, slot->formed = current_formed_, slot->valid = true;
+    slot->used = uses_;
+    if (s_blocks_.size() != blocks_.size()) s_blocks_.assign(blocks_.size(), Mat6::Zero());
+    if (inverses_.size() != bodies_) inverses_.assign(bodies_, Mat6::Zero());
+    if (multipliers_.size() != bodies_) multipliers_.assign(bodies_, Mat6::Zero());
+  }
+  current_key_ = key, current_formed_ = now, current_valid_ = true;
   const auto& inertia = system_.inertia();
   const auto owned = [&](std::size_t i) { return i >= owned_first_ && i < owned_last_; };
   if (projectors_.empty()) {

@@ -53,9 +53,22 @@ class BondNewtonMatrix {
 
   /// Recomputes K and C about (t, s).
   void linearise(double t, const State& s);
-  /// Forms S with the last K and C and the masses at orientation s.q, and factorises it.
-  /// Throws std::runtime_error when KLU fails (a singular matrix).
-  void factorise(const State& s, double c_damping, double c_stiffness);
+  /// Forms S with the last K and C and the masses at orientation s.q, and factorises it; the
+  /// factorisation is current from then on, filed under `key` (imex: its step) and the caller's
+  /// clock `now` (imex: its step count) for select_factorisation(). Throws std::runtime_error
+  /// when KLU fails (a singular matrix).
+  void factorise(const State& s, double c_damping, double c_stiffness, double key = 0.0,
+                 std::int64_t now = 0);
+  /// Keeps up to `count` factorisations (the current one included) on the block-tridiagonal
+  /// path, at most `byte_limit` bytes of them: the least recently used is dropped first. Other
+  /// paths keep the current one only. Default: 1.
+  void keep_factorisations(std::size_t count, std::size_t byte_limit);
+  /// Makes the kept factorisation filed under `key` current, if one was formed at or after
+  /// `formed_after` (the clock of factorise()); true if the current one is now that.
+  bool select_factorisation(double key, std::int64_t formed_after);
+  /// Drops every kept factorisation but the current one (after a relinearisation: they hold
+  /// the old K and C).
+  void forget_factorisations();
   /// One of independent_runs() alone, on the block-tridiagonal path (one fiber): recomputes its
   /// K and C about (t, s) from MechanicalSystem::implicit_linearisation_of and refactorises its
   /// part of S with (c_damping, c_stiffness), which must be those of the last factorise(); the
@@ -133,6 +146,20 @@ class BondNewtonMatrix {
   std::vector<int> lower_, upper_;  ///< block index of (i, i-1) and (i-1, i), -1: none
   std::vector<Mat6> inverses_;      ///< D'_i^-1
   std::vector<Mat6> multipliers_;
+  /// The current factorisation's key and clock, and the others kept (their S blocks and LU
+  /// factors, swapped in and out of the members above).
+  struct Kept {
+    double key = 0.0;
+    std::int64_t formed = 0;
+    bool valid = false;
+    std::int64_t used = 0;  ///< for least-recently-used replacement
+    std::vector<Mat6> s_blocks, inverses, multipliers;
+  };
+  double current_key_ = 0.0;
+  std::int64_t current_formed_ = 0;
+  bool current_valid_ = false;
+  std::vector<Kept> kept_;
+  std::int64_t uses_ = 0;
   std::int64_t linearisations_ = 0, factorisations_ = 0, force_evaluations_ = 0;
   std::int64_t run_linearisations_ = 0;
   std::vector<LinearisationBlock> run_analytic_;  ///< relinearise_run()'s blocks

@@ -18,16 +18,22 @@ namespace {
 
 constexpr double inf = std::numeric_limits<double>::infinity();
 
-/// A factorised step is kept while the allowed step stays within [it, it / (1 - hysteresis)]:
-/// the contact limit moves a little every step, and a refactorisation for each move would cost
-/// more than the slightly shorter step. A step that must shorten goes to (1 - hysteresis / 2) of
-/// the limit. Measured on the colliding bed (bench/, E_b = 1e10, 5 ms, one run): 0.05 took 2,259
-/// steps with 455 factorisations (0.475 s per simulated ms), 0.1 2,310 with 290 (0.449), 0.15
-/// 2,368 with 223 (0.446), 0.2 2,455 with 172 (0.454). (Where the contacts' approach limit set
-/// the step, which moved less, 0.05 took 73 factorisations.) Keeping the factorisation for a
-/// step up to 10 % off instead, a modified Newton iteration with that matrix, made almost every
-/// fiber iterate twice: 0.70 s per ms.
-constexpr double step_hysteresis = 0.1;
+/// Where the contacts limit the step below the cap, the step is a rung of a ladder,
+/// cap x ratio^k (k = 1, 2, ...), the largest at or below the limit, and the factorisations of
+/// the rungs used are kept (up to kept_factorisations, at most kept_bytes, none formed more than
+/// factorisation_age steps ago): the contact limit moves from step to step, back and forth across
+/// a few rungs, and each return to a rung is a factorisation saved. Measured on the colliding bed
+/// (bench/, E_b = 1e10, 5 ms): the hysteresis band it replaces (a factorised step kept while
+/// the limit stayed within 10 % above it) took 2,319 steps with 245 factorisations, the ladder
+/// 2,336 with 60 and 4 % less time (replayed on that run's limits: 63 factorisations with 4
+/// kept, 152 with 2, 236 with 1; kept 2 / 4 / 8 with the age 200 / 200 / 400 gave 133 / 60 /
+/// 50 on the bed). The rungs' factorisations hold the masses at the orientations of their time
+/// and the K of their fibers' last relinearisation, as one kept for many steps did before: the
+/// modified Newton iteration needs 4 % more sweeps.
+constexpr double step_ladder_ratio = 0.9;
+constexpr std::size_t kept_factorisations = 4;
+constexpr std::size_t kept_bytes = std::size_t{256} << 20;
+constexpr std::int64_t factorisation_age = 200;
 constexpr int max_newton_iterations = 8;
 /// The Newton sweep (from 0) at which the iteration is slow: where fibers iterate on their own,
 /// each fiber still iterating there is relinearised alone before the next step, else the whole
@@ -106,6 +112,7 @@ class ImexNewmarkIntegrator final : public Integrator {
         sampler_(initial, t0) {
     cap_ = settings.dt ? *settings.dt : settings.max_step.value_or(inf);
     if (!std::isfinite(cap_)) cap_ = 100.0 * system.critical_steps().bond;
+    newton_.keep_factorisations(kept_factorisations, kept_bytes);
     ExplicitStepPolicy policy = settings.step_policy;
     policy.ceiling = cap_;
     system.set_explicit_step_policy(policy);
@@ -226,12 +233,15 @@ class ImexNewmarkIntegrator final : public Integrator {
   /// for the bonds, where the implicit solve would buy nothing (the contacts limit the step).
   bool bonds_explicit(double h) const { return h <= explicit_bond_step_; }
 
-  /// The step to take under `cap`: the factorised one while it is within the hysteresis band.
-  double choose_step(double cap) const {
-    if (h_factorised_ > 0.0 && h_factorised_ <= cap &&
-        h_factorised_ >= (1.0 - step_hysteresis) * cap)
-      return h_factorised_;
-    return h_factorised_ > cap ? (1.0 - 0.5 * step_hysteresis) * cap : cap;
+  /// The step to take under `limit`: the cap itself, or the largest rung of the step ladder at
+  /// or below the limit.
+  double choose_step(double limit) const {
+    if (limit >= cap_) return cap_;
+    if (!std::isfinite(cap_) || !(limit > 0.0)) return limit;  // (no ladder to anchor)
+    const double k = std::ceil(std::log(limit / cap_) / std::log(step_ladder_ratio));
+    double h = cap_ * std::pow(step_ladder_ratio, k);
+    while (h > limit) h *= step_ladder_ratio;  // (round-off of the logarithms)
+    return h;
   }
 
   void step(double h) {
@@ -280,7 +290,8 @@ class ImexNewmarkIntegrator final : public Integrator {
       if (!newton_.relinearise_run(t_ + h, trial_, first, last, 0.5 * h, h2)) {
         trial_state(h);
         newton_.linearise(t_ + h, trial_);
-        newton_.factorise(state_, 0.5 * h, h2);
+        newton_.forget_factorisations();
+        newton_.factorise(state_, 0.5 * h, h2, h, stats_.steps);
         rate_ = 1.0;
         fresh_ = true;
         return;
@@ -578,12 +589,14 @@ class ImexNewmarkIntegrator final : public Integrator {
       if (relinearise_all) {
         trial_state(h);
         newton_.linearise(t_ + h, trial_);
+        newton_.forget_factorisations();
         rate_ = 1.0;
         linearised_ = true;
         need_linearisation_ = false;
         fresh_ = true;
       }
-      newton_.factorise(state_, 0.5 * h, h2);
+      if (relinearise_all || !newton_.select_factorisation(h, stats_.steps - factorisation_age))
+        newton_.factorise(state_, 0.5 * h, h2, h, stats_.steps);
       h_factorised_ = h;
     }
     if (!relinearise_all && !slow_runs_.empty()) relinearise_slow_runs(h);
@@ -687,7 +700,8 @@ class ImexNewmarkIntegrator final : public Integrator {
       }
       trial_state(h);
       newton_.linearise(t_ + h, trial_);
-      newton_.factorise(state_, 0.5 * h, h2);
+      newton_.forget_factorisations();
+      newton_.factorise(state_, 0.5 * h, h2, h, stats_.steps);
       h_factorised_ = h;
       rate_ = 1.0;
       fresh_ = true;

@@ -196,6 +196,45 @@ TEST(FiberRuns, ARunRelinearisedAloneSolvesAsTheWholeRelinearised) {
   EXPECT_GT(largest, 1e-9);
 }
 
+// Kept factorisations (imex's step ladder): one selected again solves as it did when it was
+// formed; one too old, one forgotten, or one never formed is not selected.
+TEST(FiberRuns, AKeptFactorisationSolvesAsWhenItWasFormed) {
+  Scene sc = make_scene();
+  BondNewtonMatrix matrix(sc.sys), fresh(sc.sys);
+  matrix.keep_factorisations(3, std::size_t{1} << 30);
+  matrix.linearise(0.4, sc.state);
+  fresh.linearise(0.4, sc.state);
+  const double h1 = 1e-4, h2 = 0.9e-4, h3 = 0.81e-4;
+  std::mt19937 rng(34);
+  std::vector<double> b(6 * sc.state.size());
+  for (double& x : b) x = test::uniform(rng, -1.0, 1.0);
+  const auto solved = [&](const BondNewtonMatrix& m) {
+    std::vector<double> x = b;
+    m.solve(x);
+    return x;
+  };
+  fresh.factorise(sc.state, 0.5 * h1, 0.25 * h1 * h1);
+  const std::vector<double> at_h1 = solved(fresh);
+  matrix.factorise(sc.state, 0.5 * h1, 0.25 * h1 * h1, h1, 10);
+  matrix.factorise(sc.state, 0.5 * h2, 0.25 * h2 * h2, h2, 11);
+  matrix.factorise(sc.state, 0.5 * h3, 0.25 * h3 * h3, h3, 12);
+  EXPECT_NE(solved(matrix), at_h1);
+  EXPECT_FALSE(matrix.select_factorisation(0.5e-4, 0));  // never formed
+  EXPECT_FALSE(matrix.select_factorisation(h1, 11));     // formed at 10: too old
+  ASSERT_TRUE(matrix.select_factorisation(h1, 10));
+  EXPECT_EQ(solved(matrix), at_h1);  // bit for bit
+  ASSERT_TRUE(matrix.select_factorisation(h3, 0));
+  ASSERT_TRUE(matrix.select_factorisation(h1, 0));
+  EXPECT_EQ(solved(matrix), at_h1);
+  // Three kept: a fourth step drops the least recently used (h2).
+  matrix.factorise(sc.state, 0.5 * 0.7e-4, 0.25 * 0.49e-8, 0.7e-4, 13);
+  EXPECT_FALSE(matrix.select_factorisation(h2, 0));
+  EXPECT_TRUE(matrix.select_factorisation(h3, 0));
+  matrix.forget_factorisations();
+  EXPECT_TRUE(matrix.select_factorisation(h3, 0));  // the current one stays
+  EXPECT_FALSE(matrix.select_factorisation(h1, 0));
+}
+
 /// Forwards everything to a DemSystem but implicit_forces_of: imex then iterates all bodies
 /// together, as one run.
 class WithoutRuns final : public test::ForwardingSystem {
