@@ -21,9 +21,10 @@
 /// imply (v_{n+1} = ... + 2 dx/h), with the contact force at n+1 predicted by the one at n. The
 /// residual m dx - h^2/4 F^b(u) = 0 (and I_w dtheta - h^2/4 T^b(u) = 0) is solved by modified
 /// Newton with S = M + h/2 C + h^2/4 K (BondNewtonMatrix): K and C are lagged (recomputed only
-/// when Newton converges slowly) and S is refactorised only when the step changes by more than
-/// step_hysteresis. Then contacts are evaluated once at the new state and close the velocity
-/// update, as in velocity Verlet. Without bonds the scheme is velocity Verlet exactly.
+/// when Newton converges slowly, fiber by fiber where the fibers iterate on their own), and
+/// contact-limited steps come from a ladder of step sizes whose recent factorisations of S are
+/// kept (imex_newmark.cpp). Then contacts are evaluated once at the new state and close the
+/// velocity update, as in velocity Verlet. Without bonds the scheme is velocity Verlet exactly.
 ///
 /// Where the step is short enough for the bonds to be stable explicitly (at most
 /// integrator.safety x MechanicalSystem::critical_steps().min(), the step `explicit` takes; with
