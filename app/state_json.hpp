@@ -24,7 +24,7 @@ nlohmann::json vec_json(const Vec3& a);
 
 nlohmann::json body_state_json(const State& s, std::size_t body);
 /// Body `body` of s from a body-state entry at `where`; the quaternion's norm must be within
-/// `unit_tolerance` of 1 (checkpoints keep an integrator's drift, which renormalisation bounds).
+/// `unit_tolerance` of 1 (checkpoints of earlier versions kept their integrators' drift).
 void read_body_state(const JsonReader& r, const nlohmann::json& j, const std::string& where,
                      State& s, std::size_t body, double unit_tolerance = 1e-6);
 
