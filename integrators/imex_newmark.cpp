@@ -277,6 +277,20 @@ class ImexNewmarkIntegrator final : public Integrator {
     }
   }
 
+  /// Relinearises the whole bond system about the trial state of the corrections u_ of a step
+  /// of h, forgets the kept factorisations and factorises afresh.
+  void relinearise_whole(double h) {
+    trial_state(h);
+    newton_.linearise(t_ + h, trial_);
+    newton_.forget_factorisations();
+    newton_.factorise(state_, 0.5 * h, 0.25 * h * h, h, stats_.steps);
+    h_factorised_ = h;
+    rate_ = 1.0;
+    linearised_ = true;
+    need_linearisation_ = false;
+    fresh_ = true;
+  }
+
   /// Relinearises and refactorises the slow runs of the last step alone, about the trial state
   /// of the predictor of a step of h (factorised already): one fiber that converged slowly
   /// (4 or more evaluations) no longer relinearises all 300 of a bed (57 relinearisations of the
@@ -288,12 +302,7 @@ class ImexNewmarkIntegrator final : public Integrator {
       const auto [first, last] = runs_[g];
       for (std::size_t i = first; i < last; ++i) trial_body(two_over_h, i, false);
       if (!newton_.relinearise_run(t_ + h, trial_, first, last, 0.5 * h, h2)) {
-        trial_state(h);
-        newton_.linearise(t_ + h, trial_);
-        newton_.forget_factorisations();
-        newton_.factorise(state_, 0.5 * h, h2, h, stats_.steps);
-        rate_ = 1.0;
-        fresh_ = true;
+        relinearise_whole(h);
         return;
       }
     }
@@ -585,17 +594,10 @@ class ImexNewmarkIntegrator final : public Integrator {
       return finish_step(h, true);
     }
     const bool relinearise_all = need_linearisation_ || !linearised_;
-    if (relinearise_all || h != h_factorised_) {
-      if (relinearise_all) {
-        trial_state(h);
-        newton_.linearise(t_ + h, trial_);
-        newton_.forget_factorisations();
-        rate_ = 1.0;
-        linearised_ = true;
-        need_linearisation_ = false;
-        fresh_ = true;
-      }
-      if (relinearise_all || !newton_.select_factorisation(h, stats_.steps - factorisation_age))
+    if (relinearise_all) {
+      relinearise_whole(h);
+    } else if (h != h_factorised_) {
+      if (!newton_.select_factorisation(h, stats_.steps - factorisation_age))
         newton_.factorise(state_, 0.5 * h, h2, h, stats_.steps);
       h_factorised_ = h;
     }
@@ -698,13 +700,7 @@ class ImexNewmarkIntegrator final : public Integrator {
         const Vec3 alb = angular(in, r, bond_.torque[i]);
         for (int k = 0; k < 3; ++k) u_[6 * i + k] = h2 * ab[k], u_[6 * i + 3 + k] = h2 * alb[k];
       }
-      trial_state(h);
-      newton_.linearise(t_ + h, trial_);
-      newton_.forget_factorisations();
-      newton_.factorise(state_, 0.5 * h, h2, h, stats_.steps);
-      h_factorised_ = h;
-      rate_ = 1.0;
-      fresh_ = true;
+      relinearise_whole(h);
     }
     if (!converged) return false;
     fresh_ = false;
