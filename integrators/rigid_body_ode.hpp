@@ -51,7 +51,6 @@ class RigidBodyOde {
   /// Moves every body's reference onto its orientation in y and zeroes its theta: the state y
   /// stands for is unchanged (to round-off).
   void rebase(double* y);
-  const std::vector<Quat>& references() const { return reference_; }
   /// The rebases so far.
   std::int64_t rebases() const { return rebases_; }
 
@@ -63,7 +62,6 @@ class RigidBodyOde {
   void explicit_rhs(double t, const double* y, double* ydot);
 
   const Forces& forces() const { return forces_; }
-  const State& scratch_state() const { return state_; }
   long evaluations() const { return evaluations_; }
 
  private:
