@@ -280,18 +280,20 @@ bool BondNewtonMatrix::select_factorisation(double key, std::int64_t formed_afte
   if (current_valid_ && current_key_ == key && current_formed_ >= formed_after) return true;
   for (Kept& k : kept_) {
     if (!k.valid || k.key != key || k.formed < formed_after) continue;
-    // Swap it in; the current one takes its place among the kept.
-    std::swap(k.s_blocks, s_blocks_);
-    std::swap(k.inverses, inverses_);
-    std::swap(k.multipliers, multipliers_);
-    std::swap(k.key, current_key_);
-    std::swap(k.formed, current_formed_);
-    k.valid = current_valid_;
+    swap_with_current(k);  // the current one takes its place among the kept
     k.used = uses_;
-    current_valid_ = true;
     return true;
   }
   return false;
+}
+
+void BondNewtonMatrix::swap_with_current(Kept& k) {
+  std::swap(k.s_blocks, s_blocks_);
+  std::swap(k.inverses, inverses_);
+  std::swap(k.multipliers, multipliers_);
+  std::swap(k.key, current_key_);
+  std::swap(k.formed, current_formed_);
+  std::swap(k.valid, current_valid_);
 }
 
 void BondNewtonMatrix::forget_factorisations() {
@@ -307,10 +309,7 @@ void BondNewtonMatrix::factorise(const State& s, double c_damping, double c_stif
     Kept* slot = &kept_.front();
     for (Kept& k : kept_)
       if (!k.valid || (slot->valid && k.used < slot->used)) slot = &k;
-    std::swap(slot->s_blocks, s_blocks_);
-    std::swap(slot->inverses, inverses_);
-    std::swap(slot->multipliers, multipliers_);
-    slot->key = current_key_, slot->formed = current_formed_, slot->valid = true;
+    swap_with_current(*slot);
     slot->used = uses_;
     if (s_blocks_.size() != blocks_.size()) s_blocks_.assign(blocks_.size(), Mat6::Zero());
     if (inverses_.size() != bodies_) inverses_.assign(bodies_, Mat6::Zero());

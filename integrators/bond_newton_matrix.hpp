@@ -155,6 +155,8 @@ class BondNewtonMatrix {
     std::int64_t used = 0;  ///< for least-recently-used replacement
     std::vector<Mat6> s_blocks, inverses, multipliers;
   };
+  /// Exchanges k's factorisation (S blocks, factors, key, clock, validity) with the current one.
+  void swap_with_current(Kept& k);
   double current_key_ = 0.0;
   std::int64_t current_formed_ = 0;
   bool current_valid_ = false;
