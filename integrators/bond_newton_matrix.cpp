@@ -30,6 +30,14 @@ Mat6 motion_projector(const BodyInertia& b) {
   return p;
 }
 
+using Vec6 = Eigen::Matrix<double, 6, 1>;
+
+/// a v with the sum over the columns in two halves: the solve's sweeps are chains of these
+/// products, and two shorter chains of additions finish sooner than one of six.
+[[gnu::always_inline]] inline Vec6 times(const Mat6& a, const Vec6& v) {
+  return a.leftCols<3>() * v.head<3>() + a.rightCols<3>() * v.tail<3>();
+}
+
 }  // namespace
 
 std::vector<std::pair<std::size_t, std::size_t>> chain_runs(const MechanicalSystem& system) {
@@ -137,8 +145,7 @@ BondNewtonMatrix::BondNewtonMatrix(const MechanicalSystem& system,
       lower_[i] = block_index(i, i - 1);
       upper_[i] = block_index(i - 1, i);
     }
-    inverses_.resize(bodies_);
-    multipliers_.assign(bodies_, Mat6::Zero());
+    factors_.assign(bodies_, SolveFactors{Mat6::Zero(), Mat6::Zero(), Mat6::Zero()});
     // Runs end where a body couples neither way to the one before it.
     runs_.clear();
     std::size_t first = 0;
@@ -270,7 +277,7 @@ void BondNewtonMatrix::form_block(std::size_t k, const State& s, double c_dampin
 
 void BondNewtonMatrix::keep_factorisations(std::size_t count, std::size_t byte_limit) {
   if (!tridiagonal_) count = 1;
-  const std::size_t per = (s_blocks_.size() + 2 * bodies_) * sizeof(Mat6);
+  const std::size_t per = bodies_ * sizeof(SolveFactors);
   if (per > 0) count = std::min(count, std::max<std::size_t>(1, byte_limit / per));
   kept_.resize(count > 0 ? count - 1 : 0);
 }
@@ -288,9 +295,7 @@ bool BondNewtonMatrix::select_factorisation(double key, std::int64_t formed_afte
 }
 
 void BondNewtonMatrix::swap_with_current(Kept& k) {
-  std::swap(k.s_blocks, s_blocks_);
-  std::swap(k.inverses, inverses_);
-  std::swap(k.multipliers, multipliers_);
+  std::swap(k.factors, factors_);
   std::swap(k.key, current_key_);
   std::swap(k.formed, current_formed_);
   std::swap(k.valid, current_valid_);
@@ -311,9 +316,8 @@ void BondNewtonMatrix::factorise(const State& s, double c_damping, double c_stif
       if (!k.valid || (slot->valid && k.used < slot->used)) slot = &k;
     swap_with_current(*slot);
     slot->used = uses_;
-    if (s_blocks_.size() != blocks_.size()) s_blocks_.assign(blocks_.size(), Mat6::Zero());
-    if (inverses_.size() != bodies_) inverses_.assign(bodies_, Mat6::Zero());
-    if (multipliers_.size() != bodies_) multipliers_.assign(bodies_, Mat6::Zero());
+    if (factors_.size() != bodies_)
+      factors_.assign(bodies_, SolveFactors{Mat6::Zero(), Mat6::Zero(), Mat6::Zero()});
   }
   current_key_ = key, current_formed_ = now, current_valid_ = true;
   const auto& inertia = system_.inertia();
@@ -397,17 +401,22 @@ void BondNewtonMatrix::factorise_run(std::size_t first, std::size_t last) {
   // Block LU: D'_first = D_first; W_i = L_i D'_{i-1}^-1, D'_i = D_i - W_i U_{i-1}.
   Eigen::PartialPivLU<Mat6> lu;
   for (std::size_t i = first; i < last; ++i) {
+    SolveFactors& f = factors_[i];
     Mat6 d = s_blocks_[block_index(i, i)];
     if (i > first && lower_[i] >= 0) {
-      multipliers_[i] = s_blocks_[lower_[i]] * inverses_[i - 1];
-      if (upper_[i] >= 0) d -= multipliers_[i] * s_blocks_[upper_[i]];
+      f.multiplier = s_blocks_[lower_[i]] * factors_[i - 1].inverse;
+      if (upper_[i] >= 0) d -= f.multiplier * s_blocks_[upper_[i]];
     } else {
-      multipliers_[i].setZero();
+      f.multiplier.setZero();
     }
     // D'_i^-1 (a 6x6 product per solve instead of LU solves), by column: Eigen unrolls the
     // triangular solves of a fixed-size vector, not those of a matrix (1.5x faster).
     lu.compute(d);
-    for (int c = 0; c < 6; ++c) inverses_[i].col(c) = lu.solve(Mat6::Identity().col(c));
+    for (int c = 0; c < 6; ++c) f.inverse.col(c) = lu.solve(Mat6::Identity().col(c));
+    if (i + 1 < last && upper_[i + 1] >= 0)
+      f.upper_solved = f.inverse * s_blocks_[upper_[i + 1]];
+    else
+      f.upper_solved.setZero();
   }
 }
 
@@ -417,15 +426,24 @@ void BondNewtonMatrix::solve_run(std::vector<double>& b, std::size_t first,
     solve(b);
     return;
   }
-  using Vec6 = Eigen::Matrix<double, 6, 1>;
+  if (first >= last) return;
   const auto part = [&](std::size_t i) { return Eigen::Map<Vec6>(b.data() + 6 * i); };
-  for (std::size_t i = first + 1; i < last; ++i)
-    if (lower_[i] >= 0) part(i) -= multipliers_[i] * part(i - 1);
-  for (std::size_t i = last; i-- > first;) {
-    Vec6 y = part(i);
-    if (i + 1 < last && upper_[i + 1] >= 0) y -= s_blocks_[upper_[i + 1]] * part(i + 1);
-    part(i) = inverses_[i] * y;
+  Vec6 z = part(first);
+  part(first) = times(factors_[first].inverse, z);
+  for (std::size_t i = first + 1; i < last; ++i) {
+    const SolveFactors& f = factors_[i];
+    z = part(i) - times(f.multiplier, z);
+    part(i) = times(f.inverse, z);
   }
+  for (std::size_t i = last - 1; i-- > first;)
+    part(i) -= times(factors_[i].upper_solved, part(i + 1));
+}
+
+void BondNewtonMatrix::prefetch_run(std::size_t first, std::size_t last) const {
+  if (!tridiagonal_ || first >= last) return;
+  const char* begin = reinterpret_cast<const char*>(factors_.data() + first);
+  const std::size_t bytes = (last - first) * sizeof(SolveFactors);
+  for (std::size_t offset = 0; offset < bytes; offset += 64) __builtin_prefetch(begin + offset);
 }
 
 void BondNewtonMatrix::solve(std::vector<double>& b) const {

@@ -87,6 +87,9 @@ class BondNewtonMatrix {
   /// Solves the rows of one of independent_runs() in place; b's other entries are neither read
   /// nor written (a run of all bodies: solve()).
   void solve_run(std::vector<double>& b, std::size_t first, std::size_t last) const;
+  /// Asks the processor to bring the factors that solve_run(first, last) reads into its
+  /// caches, so that work before the solve (the run's evaluation) hides their latency.
+  void prefetch_run(std::size_t first, std::size_t last) const;
   /// A distributed run: only the bodies [first, last) (whole runs of chain_runs()) are this
   /// rank's. factorise() then forms and factorises their rows alone, and a back-end made for
   /// those rows solves them; solve() and solve_run() leave the other entries as they were.
@@ -138,22 +141,28 @@ class BondNewtonMatrix {
   std::unique_ptr<SparseLinearSolver> backend_;
   mutable std::vector<double> solution_;  ///< the back-end's x
   mutable std::int64_t linear_failures_ = 0;
-  /// Block tridiagonal path: S blocks by body, the factors D'_i (LU) and W_i = L_i D'_{i-1}^-1.
+  /// Block tridiagonal path: the block LU D'_first = D_first, W_i = L_i D'_{i-1}^-1,
+  /// D'_i = D_i - W_i U_{i-1} (L_i = S(i, i-1), U_i = S(i, i+1)), as what a solve reads, body by
+  /// body in one place: W_i, D'_i^-1 and G_i = D'_i^-1 U_i (zero where a body has no such
+  /// neighbour). The solve: z_i = b_i - W_i z_{i-1}, then x_i = D'_i^-1 z_i - G_i x_{i+1}, in
+  /// which each sweep's chain of dependent products is one 6x6 product long per body.
+  struct SolveFactors {
+    Mat6 multiplier, inverse, upper_solved;
+  };
   bool tridiagonal_ = false;
   std::vector<std::pair<std::size_t, std::size_t>> runs_;  ///< independent_runs()
   std::size_t owned_first_ = 0, owned_last_ = 0;           ///< set_owned(); all by default
-  std::vector<Mat6> s_blocks_;
+  std::vector<Mat6> s_blocks_;      ///< S by block (blocks_ order), formed for a factorisation
   std::vector<int> lower_, upper_;  ///< block index of (i, i-1) and (i-1, i), -1: none
-  std::vector<Mat6> inverses_;      ///< D'_i^-1
-  std::vector<Mat6> multipliers_;
-  /// The current factorisation's key and clock, and the others kept (their S blocks and LU
-  /// factors, swapped in and out of the members above).
+  std::vector<SolveFactors> factors_;
+  /// The current factorisation's key and clock, and the others kept (their factors, swapped in
+  /// and out of factors_).
   struct Kept {
     double key = 0.0;
     std::int64_t formed = 0;
     bool valid = false;
     std::int64_t used = 0;  ///< for least-recently-used replacement
-    std::vector<Mat6> s_blocks, inverses, multipliers;
+    std::vector<SolveFactors> factors;
   };
   /// Exchanges k's factorisation (S blocks, factors, key, clock, validity) with the current one.
   void swap_with_current(Kept& k);

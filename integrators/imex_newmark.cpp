@@ -120,7 +120,7 @@ class ImexNewmarkIntegrator final : public Integrator {
     inverse_ = inverse_inertia(system.inertia());
     forces_at(t0, state_, bond_, contact_);
     powers_ = LedgerPowers::of(bond_) + LedgerPowers::of(contact_);
-    dx_.resize(n), dtheta_.resize(n), v_base_.resize(n), l_base_.resize(n), l_.resize(n);
+    x_base_.resize(n), dtheta_.resize(n), v_base_.resize(n), l_base_.resize(n);
     u_.resize(6 * n), delta_.resize(6 * n);
     length_ = system.length_scale();
     {
@@ -321,7 +321,7 @@ class ImexNewmarkIntegrator final : public Integrator {
     const BodyInertia& in = inertia_[i];
     const Vec3 ux(u_[6 * i], u_[6 * i + 1], u_[6 * i + 2]);
     const Vec3 ut(u_[6 * i + 3], u_[6 * i + 4], u_[6 * i + 5]);
-    trial_.x[i] = state_.x[i] + dx_[i] + ux;
+    trial_.x[i] = x_base_[i] + ux;
     trial_.v[i] = v_base_[i] + two_over_h * ux;
     if (!turns(in)) {
       trial_.q[i] = state_.q[i];
@@ -381,6 +381,7 @@ class ImexNewmarkIntegrator final : public Integrator {
     double largest = 0.0;
     std::ptrdiff_t non_finite = -1;
     if (by_run_) {
+      newton_.prefetch_run(first, last);  // (read by the solve after this evaluation)
       const double two_over_h = 2.0 / h;
       for (std::size_t i = first; i < last; ++i) trial_body(two_over_h, i, false);
       system_.implicit_forces_of(t_ + h, trial_, first, last, trial_bond_, run_powers_[g]);
@@ -541,19 +542,20 @@ class ImexNewmarkIntegrator final : public Integrator {
     for (std::size_t i = 0; i < n; ++i) {
       const BodyInertia& in = inertia[i];
       const WorldInertia r(state_.q[i], in.moments, inverse_[i]);
-      l_[i] = momentum(in, r, state_.w[i]);
+      const Vec3 l = momentum(in, r, state_.w[i]);
       const Vec3 ab =
           in.motion == Motion::fixed ? Vec3::Zero() : Vec3(inverse_[i].mass * bond_.force[i]);
       const Vec3 ac =
           in.motion == Motion::fixed ? Vec3::Zero() : Vec3(inverse_[i].mass * contact_.force[i]);
       const Vec3 alb = angular(in, r, bond_.torque[i]);
-      const Vec3 alc = angular(in, r, contact_.torque[i] - state_.w[i].cross(l_[i]));
-      dx_[i] = h * state_.v[i] + 0.5 * h * h * ac + h2 * ab;
+      const Vec3 alc = angular(in, r, contact_.torque[i] - state_.w[i].cross(l));
+      x_base_[i] = state_.x[i] + (h * state_.v[i] + 0.5 * h * h * ac + h2 * ab);
       dtheta_[i] = h * state_.w[i] + 0.5 * h * h * alc + h2 * alb;
       v_base_[i] = state_.v[i] + 0.5 * h * ab + h * ac;
-      l_base_[i] = l_[i] + 0.5 * h * bond_.torque[i] + h * contact_.torque[i];
+      l_base_[i] = l + 0.5 * h * bond_.torque[i] + h * contact_.torque[i];
       for (int k = 0; k < 3; ++k) u_[6 * i + k] = h2 * ab[k], u_[6 * i + 3 + k] = h2 * alb[k];
-      if (in.motion == Motion::fixed) dx_[i].setZero(), dtheta_[i].setZero(), v_base_[i].setZero();
+      if (in.motion == Motion::fixed)
+        x_base_[i] = state_.x[i], dtheta_[i].setZero(), v_base_[i].setZero();
     }
     const bool explicit_bonds = bonds_explicit(h);
     if (explicit_bonds) {
@@ -730,45 +732,42 @@ class ImexNewmarkIntegrator final : public Integrator {
   bool finish_step(double h, bool explicit_bonds) {
     const auto& inertia = system_.inertia();
     const std::size_t n = state_.size();
-    if (!explicit_bonds) {
-      const double inverse_h2 = 4.0 / (h * h);
-#pragma omp parallel for schedule(static) if (n > 512)
-      for (std::size_t i = 0; i < n; ++i) {
-        const BodyInertia& in = inertia[i];
-        if (in.motion == Motion::fixed) {
-          trial_bond_.force[i].setZero(), trial_bond_.torque[i].setZero();
-          continue;
-        }
-        const Vec3 ux(u_[6 * i], u_[6 * i + 1], u_[6 * i + 2]);
-        const Vec3 ut(u_[6 * i + 3], u_[6 * i + 4], u_[6 * i + 5]);
-        trial_bond_.force[i] = (in.mass * inverse_h2) * ux;
-        trial_bond_.torque[i] = inverse_h2 * momentum(in, trial_inertia(i), ut);
-      }
-    }
     trial_contact_.reset(n);
     if (system_.has_explicit_forces()) system_.explicit_forces(t_ + h, trial_, trial_contact_);
     ++stats_.rhs_evaluations;
     std::ptrdiff_t non_finite = -1;
+    const double inverse_h2 = 4.0 / (h * h);
 #pragma omp parallel for schedule(static) reduction(max : non_finite) if (n > 512)
     for (std::size_t i = 0; i < n; ++i) {
       const BodyInertia& in = inertia[i];
       constrain(in, trial_contact_.force[i], trial_contact_.torque[i]);
       if (!trial_contact_.force[i].allFinite() || !trial_contact_.torque[i].allFinite())
         non_finite = static_cast<std::ptrdiff_t>(i);
-      if (in.motion == Motion::fixed) continue;
+      if (in.motion == Motion::fixed) {
+        if (!explicit_bonds) trial_bond_.force[i].setZero(), trial_bond_.torque[i].setZero();
+        continue;
+      }
+      const WorldInertia r = trial_inertia(i);
+      Vec3 ut_momentum = Vec3::Zero();  // I_w u_theta (0 for bodies that do not turn)
+      if (!explicit_bonds) {
+        // The Newmark-consistent bond forces at n+1, from the corrections.
+        const Vec3 ux(u_[6 * i], u_[6 * i + 1], u_[6 * i + 2]);
+        const Vec3 ut(u_[6 * i + 3], u_[6 * i + 4], u_[6 * i + 5]);
+        ut_momentum = momentum(in, r, ut);
+        trial_bond_.force[i] = (in.mass * inverse_h2) * ux;
+        trial_bond_.torque[i] = inverse_h2 * ut_momentum;
+      }
       // trial_.v holds the bond kick of the corrections, (2/h) u = h/2 F^b/m with the predicted
       // F^b_n where the bonds are explicit: that one is replaced by the evaluated F^b_{n+1}.
       Vec3 df = trial_contact_.force[i] - contact_.force[i];
       if (explicit_bonds) df += trial_bond_.force[i] - bond_.force[i];
       trial_.v[i] += (0.5 * h * inverse_[i].mass) * df;
       if (in.motion == Motion::along_axis) continue;
-      const WorldInertia r = trial_inertia(i);
       Vec3 l = l_base_[i] + 0.5 * h * (trial_contact_.torque[i] - contact_.torque[i]);
       if (explicit_bonds) {
         l += 0.5 * h * trial_bond_.torque[i];
       } else {
-        const Vec3 ut(u_[6 * i + 3], u_[6 * i + 4], u_[6 * i + 5]);
-        l += (2.0 / h) * momentum(in, r, ut);
+        l += (2.0 / h) * ut_momentum;
       }
       trial_.w[i] = angular(in, r, l);
     }
@@ -803,7 +802,9 @@ class ImexNewmarkIntegrator final : public Integrator {
   double t_;
   StepSampler sampler_;  ///< the last step's start and the output sample
   Forces bond_, contact_, trial_bond_, trial_contact_;
-  std::vector<Vec3> dx_, dtheta_, v_base_, l_base_, l_;
+  /// The predictor's parts of the step (try_step): x_n + the explicit displacement, the
+  /// explicit rotation, v and L with the kicks known at n.
+  std::vector<Vec3> x_base_, dtheta_, v_base_, l_base_;
   std::vector<InverseInertia> inverse_;  ///< of system_.inertia()
   std::vector<double> u_, delta_;
   double cap_ = inf;

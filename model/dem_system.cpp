@@ -58,6 +58,11 @@ void DemSystem::add_bond(BondLink link) {
       if (bonds_of_body_.size() <= i) bonds_of_body_.resize(i + 1);
       bonds_of_body_[i].push_back(k);
     }
+  const int owner = link.body_a == BondLink::fixed   ? link.body_b
+                    : link.body_b == BondLink::fixed ? link.body_a
+                                                     : std::min(link.body_a, link.body_b);
+  if (!bond_owner_.empty() && owner < bond_owner_.back()) owners_in_order_ = false;
+  bond_owner_.push_back(owner);
   bonds_.push_back(std::move(link));
 }
 
@@ -140,30 +145,41 @@ void DemSystem::implicit_forces(double t, const State& s, Forces& out) const {
 void DemSystem::bonds_of_range(std::size_t first, std::size_t last, std::vector<int>& bonds) const {
   bonds.clear();
   for (std::size_t i = first; i < last && i < bonds_of_body_.size(); ++i)
-    for (const int k : bonds_of_body_[i]) {
-      const BondLink& link = bonds_[static_cast<std::size_t>(k)];
-      // once per bond: at its first movable end
-      const int owner = link.body_a == BondLink::fixed   ? link.body_b
-                        : link.body_b == BondLink::fixed ? link.body_a
-                                                         : std::min(link.body_a, link.body_b);
-      if (static_cast<std::size_t>(owner) == i) bonds.push_back(k);
-    }
+    for (const int k : bonds_of_body_[i])
+      if (static_cast<std::size_t>(bond_owner_[static_cast<std::size_t>(k)]) == i)
+        bonds.push_back(k);  // once per bond: at its owner
   std::sort(bonds.begin(), bonds.end());
+}
+
+std::optional<std::pair<int, int>> DemSystem::bond_interval(std::size_t first,
+                                                            std::size_t last) const {
+  if (!owners_in_order_) return std::nullopt;
+  const auto at = [&](std::size_t body) {
+    return static_cast<int>(
+        std::lower_bound(bond_owner_.begin(), bond_owner_.end(), static_cast<int>(body)) -
+        bond_owner_.begin());
+  };
+  return std::pair{at(first), at(last)};
 }
 
 bool DemSystem::implicit_forces_of(double t, const State& s, std::size_t first, std::size_t last,
                                    Forces& out, ForcePowers& powers) const {
   // The range's bonds in bond order, so that each body sums them as implicit_forces() does.
-  thread_local std::vector<int> bonds;
-  bonds_of_range(first, last, bonds);
   for (std::size_t i = first; i < last; ++i) out.force[i].setZero(), out.torque[i].setZero();
   powers = {};
-  for (const int k : bonds) {
-    const BondLink& link = bonds_[static_cast<std::size_t>(k)];
+  const auto add = [&](std::size_t k) {
+    const BondLink& link = bonds_[k];
     add_bond_result(link,
                     link.law.evaluate(end_pose(s, link.body_a, link.fixed_a),
                                       end_pose(s, link.body_b, link.fixed_b)),
                     out, powers);
+  };
+  if (const auto interval = bond_interval(first, last)) {
+    for (int k = interval->first; k < interval->second; ++k) add(static_cast<std::size_t>(k));
+  } else {
+    thread_local std::vector<int> bonds;
+    bonds_of_range(first, last, bonds);
+    for (const int k : bonds) add(static_cast<std::size_t>(k));
   }
   powers.dissipation = powers.bond_dissipation;
   for (std::size_t i = first; i < last; ++i) add_body_terms(t, s, i, out, powers);

@@ -143,8 +143,12 @@ class DemSystem final : public MechanicalSystem {
 
  private:
   BondEndPose end_pose(const State& s, int body, const BondEndPose& fixed) const;
-  /// The bonds with a movable end in [first, last), each once, in bond order.
+  /// The bonds with a movable end in [first, last), each once, in bond order: those whose
+  /// owner (bond_owner_) is in the range.
   void bonds_of_range(std::size_t first, std::size_t last, std::vector<int>& bonds) const;
+  /// The same as bond indices [first, last), where the bonds were added in the order of their
+  /// owners (fibers, one after the other: every bed): no list to build, per range evaluated.
+  std::optional<std::pair<int, int>> bond_interval(std::size_t first, std::size_t last) const;
   /// The linearisation blocks of one bond, of body i's background damping and of one dead
   /// load, appended to out (implicit_linearisation's parts).
   void add_bond_linearisation(const State& s, const BondLink& link,
@@ -163,6 +167,10 @@ class DemSystem final : public MechanicalSystem {
   std::vector<DeadLoad> loads_;
   /// Per body, in increasing order: the bonds with it as an end, and its dead loads.
   std::vector<std::vector<int>> bonds_of_body_, loads_of_body_;
+  /// Per bond, the body it is counted with in a range: its first movable end. Whether that is
+  /// non-decreasing in bond order (bond_interval()).
+  std::vector<int> bond_owner_;
+  bool owners_in_order_ = true;
   std::vector<FiberRecord> fibers_;
   Vec3 gravity_ = Vec3::Zero();
   double global_damping_ = 0.0;

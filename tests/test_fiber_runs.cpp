@@ -108,6 +108,45 @@ TEST(FiberRuns, AFibersForcesAloneAreTheWholeEvaluations) {
   EXPECT_NEAR(sum.external, all.external_power, 1e-14 * std::abs(all.external_power));
 }
 
+// The bonds of a bed come fiber after fiber, and a fiber's forces alone read its bonds as one
+// interval of bond indices; bonds added in any other order take the general path, with the
+// same sums in bond order.
+TEST(FiberRuns, AFibersForcesAloneDoNotDependOnTheOrderTheBondsWereAdded) {
+  Scene sc = make_scene();
+  DemSystem shuffled;
+  for (std::size_t i = 0; i < sc.state.size(); ++i) {
+    const BodyInertia& in = sc.sys.inertia()[i];
+    shuffled.add_body(in, sc.sys.initial_state().x[i], sc.sys.initial_state().q[i]);
+    shuffled.set_motion(static_cast<int>(i), in.motion, in.axis);
+  }
+  std::vector<BondLink> bonds = sc.sys.bonds();
+  ASSERT_GE(bonds.size(), 3u);
+  std::reverse(bonds.begin(), bonds.end());
+  for (const BondLink& b : bonds) shuffled.add_bond(b);
+  shuffled.set_gravity(sc.sys.gravity());
+  shuffled.set_global_damping(0.3);  // (as make_scene)
+  for (const DeadLoad& load : sc.sys.loads()) shuffled.add_load(load);
+  const BondNewtonMatrix matrix(sc.sys);
+  Forces all, in_order, reversed;
+  shuffled.implicit_forces(0.4, sc.state, all);
+  in_order.reset(sc.state.size()), reversed.reset(sc.state.size());
+  for (const auto& [first, last] : matrix.independent_runs()) {
+    ForcePowers p, q;
+    ASSERT_TRUE(shuffled.implicit_forces_of(0.4, sc.state, first, last, reversed, p));
+    ASSERT_TRUE(sc.sys.implicit_forces_of(0.4, sc.state, first, last, in_order, q));
+    EXPECT_NEAR(p.bond_dissipation, q.bond_dissipation, 1e-14 * std::abs(q.bond_dissipation));
+  }
+  for (std::size_t i = 0; i < sc.state.size(); ++i) {
+    EXPECT_EQ(reversed.force[i], all.force[i]) << i;  // bit for bit: the same sums in bond order
+    EXPECT_EQ(reversed.torque[i], all.torque[i]) << i;
+    // the same forces as the bonds in their first order, up to the order of the sums
+    EXPECT_LT((reversed.force[i] - in_order.force[i]).norm(), 1e-12 * in_order.force[i].norm())
+        << i;
+    EXPECT_LT((reversed.torque[i] - in_order.torque[i]).norm(), 1e-12 * in_order.torque[i].norm())
+        << i;
+  }
+}
+
 TEST(FiberRuns, ARunSolvesAloneAsInTheWholeSystem) {
   Scene sc = make_scene();
   BondNewtonMatrix matrix(sc.sys);
