@@ -46,10 +46,11 @@ constexpr int max_step_halvings = 6;
 /// that do not turn, the axis component for planar ones.
 [[gnu::always_inline]] inline Vec3 angular(const BodyInertia& in, const WorldInertia& inertia,
                                            const Vec3& t) {
+  if (in.motion == Motion::free) [[likely]]
+    return inertia.solve(t);
   if (!turns(in)) return Vec3::Zero();
-  Vec3 a = inertia.solve(t);
-  if (in.motion == Motion::planar) a = a.dot(in.axis) * in.axis;
-  return a;
+  const Vec3 a = inertia.solve(t);
+  return a.dot(in.axis) * in.axis;  // planar
 }
 
 [[gnu::always_inline]] inline Vec3 momentum(const BodyInertia& in, const WorldInertia& inertia,
@@ -344,12 +345,24 @@ class ImexNewmarkIntegrator final : public Integrator {
   /// is not finite.
   double residual(double h2, std::size_t i) {
     const BodyInertia& in = inertia_[i];
+    const Vec3 ux(u_[6 * i], u_[6 * i + 1], u_[6 * i + 2]);
+    const Vec3 ut(u_[6 * i + 3], u_[6 * i + 4], u_[6 * i + 5]);
+    if (in.motion == Motion::free) [[likely]] {
+      // (no projection: element by element, where GCC built the projected vectors on the
+      // stack and read them back in wider loads than it stored them with, a stall perf showed)
+      const Vec3& f = trial_bond_.force[i];
+      const Vec3& t = trial_bond_.torque[i];
+      if (!f.allFinite() || !t.allFinite()) return -1.0;
+      const Vec3 l = momentum(in, trial_inertia(i), ut);
+      double* d = &delta_[6 * i];
+      for (int k = 0; k < 3; ++k) d[k] = h2 * f[k] - in.mass * ux[k];
+      for (int k = 0; k < 3; ++k) d[3 + k] = h2 * t[k] - l[k];
+      return std::max(ux.lpNorm<Eigen::Infinity>(), length_ * ut.lpNorm<Eigen::Infinity>());
+    }
     Vec3 f = trial_bond_.force[i], t = trial_bond_.torque[i];
     if (!f.allFinite() || !t.allFinite()) return -1.0;
     constrain(in, f, t);
     trial_bond_.force[i] = f, trial_bond_.torque[i] = t;
-    const Vec3 ux(u_[6 * i], u_[6 * i + 1], u_[6 * i + 2]);
-    const Vec3 ut(u_[6 * i + 3], u_[6 * i + 4], u_[6 * i + 5]);
     Vec3 rx = Vec3::Zero(), rt = Vec3::Zero();
     if (in.motion != Motion::fixed) {
       rx = in.mass * ux - h2 * f;
