@@ -375,12 +375,10 @@ class ImexNewmarkIntegrator final : public Integrator {
 
   /// Adds the solved correction of body i to u_; returns its weighted size.
   double correct(std::size_t i) {
-    double norm = 0.0;
-    for (int k = 0; k < 6; ++k) {
-      u_[6 * i + k] += delta_[6 * i + k];
-      norm = std::max(norm, std::abs(delta_[6 * i + k]) * (k < 3 ? 1.0 : length_));
-    }
-    return norm;
+    using Vec6 = Eigen::Matrix<double, 6, 1>;
+    const Eigen::Map<const Vec6> d(&delta_[6 * i]);
+    Eigen::Map<Vec6>(&u_[6 * i]) += d;
+    return std::max(d.head<3>().cwiseAbs().maxCoeff(), length_ * d.tail<3>().cwiseAbs().maxCoeff());
   }
 
   /// The first half of a modified-Newton iteration of run g (runs_): the trial state of its
