@@ -23,17 +23,20 @@ constexpr double inf = std::numeric_limits<double>::infinity();
 /// the rungs used are kept (up to kept_factorisations, at most kept_bytes, none formed more than
 /// factorisation_age steps ago): the contact limit moves from step to step, back and forth across
 /// a few rungs, and each return to a rung is a factorisation saved. Measured on the colliding bed
-/// (bench/, E_b = 1e10, 5 ms): the hysteresis band it replaces (a factorised step kept while
-/// the limit stayed within 10 % above it) took 2,319 steps with 245 factorisations, the ladder
-/// 2,336 with 60 and 4 % less time (replayed on that run's limits: 63 factorisations with 4
-/// kept, 152 with 2, 236 with 1; kept 2 / 4 / 8 with the age 200 / 200 / 400 gave 133 / 60 /
-/// 50 on the bed). The rungs' factorisations hold the masses at the orientations of their time
-/// and the K of their fibers' last relinearisation, as one kept for many steps did before: the
-/// modified Newton iteration needs 4 % more sweeps.
-constexpr double step_ladder_ratio = 0.9;
-constexpr std::size_t kept_factorisations = 4;
+/// (bench/, E_b = 1e10, 5 ms): the hysteresis band it replaced (a factorised step kept while
+/// the limit stayed within 10 % above it) took 2,319 steps with 245 factorisations; a ladder of
+/// 0.9 with 4 kept for 200 steps 2,336 with 60 and 4 % less time. A step at or below the limit
+/// is on average 0.95 of it with 0.9, 0.975 with 0.95, but the finer ladder visits twice the
+/// rungs: 0.95 with 8 kept for 200 steps took 2,276 steps with 122 factorisations, most of them
+/// after a Newton failure forgot every kept one (a kept factorisation stale in a few fibers);
+/// since a failure relinearises only the fibers that failed, 0.95 with 16 kept for 1,000 steps
+/// takes 2,276 steps with 34 (12 for 800: 43; 0.97 with 20: 2,254 with 51). A factorisation costs
+/// about one step. The rungs' factorisations hold the masses at the orientations of their time
+/// and the K of their fibers' last relinearisation, as one kept for many steps did before.
+constexpr double step_ladder_ratio = 0.95;
+constexpr std::size_t kept_factorisations = 16;
 constexpr std::size_t kept_bytes = std::size_t{256} << 20;
-constexpr std::int64_t factorisation_age = 200;
+constexpr std::int64_t factorisation_age = 1000;
 constexpr int max_newton_iterations = 8;
 /// The Newton sweep (from 0) at which the iteration is slow: where fibers iterate on their own,
 /// each fiber still iterating there is relinearised alone before the next step, else the whole
@@ -307,6 +310,32 @@ class ImexNewmarkIntegrator final : public Integrator {
         return;
       }
     }
+  }
+
+  /// The predictor's corrections u = h^2/4 (F^b_n/m, a^b_n) of body i, into u_.
+  void predictor_correction(double h2, std::size_t i) {
+    const BodyInertia& in = inertia_[i];
+    const WorldInertia r(state_.q[i], in.moments, inverse_[i]);
+    const Vec3 ab =
+        in.motion == Motion::fixed ? Vec3::Zero() : Vec3(inverse_[i].mass * bond_.force[i]);
+    const Vec3 alb = angular(in, r, bond_.torque[i]);
+    for (int k = 0; k < 3; ++k) u_[6 * i + k] = h2 * ab[k], u_[6 * i + 3 + k] = h2 * alb[k];
+  }
+
+  /// Runs `runs` back at the predictor of a step of h (factorised already), each relinearised
+  /// and refactorised alone about it; false where the matrix cannot do one run alone (nothing
+  /// relinearised then, the corrections of `runs` at the predictor).
+  bool relinearise_runs_about_predictor(double h, const std::vector<std::size_t>& runs) {
+    const double two_over_h = 2.0 / h, h2 = 0.25 * h * h;
+    for (const std::size_t g : runs) {
+      const auto [first, last] = runs_[g];
+      for (std::size_t i = first; i < last; ++i) predictor_correction(h2, i);
+      for (std::size_t i = first; i < last; ++i) trial_body(two_over_h, i, false);
+      if (!newton_.relinearise_run(t_ + h, trial_, first, last, 0.5 * h, h2)) return false;
+    }
+    rate_ = 1.0;
+    fresh_ = true;
+    return true;
   }
 
   /// I_w of body i at trial_.q (formed where it is used: cheaper than keeping it).
@@ -618,14 +647,22 @@ class ImexNewmarkIntegrator final : public Integrator {
     slow_runs_.clear();
     bool converged = false;
     const std::size_t runs = runs_.size();
+    retry_.clear();
     for (int attempt = 0; attempt < 2 && !converged; ++attempt) {
       // Every run iterates until its own correction passes the test; a run that has passed
       // keeps its corrections and is not evaluated again (contacts are explicit, so the bond
       // system of one fiber does not couple to any other: each run's iteration is its own).
-      active_.resize(runs);
-      for (std::size_t g = 0; g < runs; ++g) active_[g] = g;
-      run_previous_.assign(runs, inf);
-      run_largest_.assign(runs, 0.0);
+      if (attempt > 0 && !retry_.empty()) {
+        // (the retry of the runs that did not converge: the others keep their corrections,
+        // largest corrections and powers)
+        active_ = retry_;
+        for (const std::size_t g : active_) run_previous_[g] = inf, run_largest_[g] = 0.0;
+      } else {
+        active_.resize(runs);
+        for (std::size_t g = 0; g < runs; ++g) active_[g] = g;
+        run_previous_.assign(runs, inf);
+        run_largest_.assign(runs, 0.0);
+      }
       slow_runs_.clear();
       for (int it = 0; it < max_newton_iterations; ++it) {
         // (the runs that need a fourth evaluation: relinearised before the next step)
@@ -704,16 +741,18 @@ class ImexNewmarkIntegrator final : public Integrator {
         need_linearisation_ = true;
         return false;
       }
-      // Relinearise about the predictor (not about a diverged iterate) and try again from it.
-      for (std::size_t i = 0; i < n; ++i) {
-        const BodyInertia& in = inertia[i];
-        const WorldInertia r(state_.q[i], in.moments, inverse_[i]);
-        const Vec3 ab =
-            in.motion == Motion::fixed ? Vec3::Zero() : Vec3(inverse_[i].mass * bond_.force[i]);
-        const Vec3 alb = angular(in, r, bond_.torque[i]);
-        for (int k = 0; k < 3; ++k) u_[6 * i + k] = h2 * ab[k], u_[6 * i + 3 + k] = h2 * alb[k];
+      // Relinearise about the predictor (not about a diverged iterate) and try again from it:
+      // where fibers iterate on their own, only the fibers that did not converge, each
+      // relinearised alone (the others keep their solution, and the kept factorisations of the
+      // step ladder stay; a kept one that has grown stale in a few fibers no longer costs all of
+      // them), else everything.
+      retry_.clear();
+      if (by_run_ && !distributed() && relinearise_runs_about_predictor(h, active_))
+        retry_ = active_;
+      if (retry_.empty()) {
+        for (std::size_t i = 0; i < n; ++i) predictor_correction(h2, i);
+        relinearise_whole(h);
       }
-      relinearise_whole(h);
     }
     if (!converged) return false;
     fresh_ = false;
@@ -833,6 +872,7 @@ class ImexNewmarkIntegrator final : public Integrator {
   bool collective_ = false;
   std::vector<double> exchange_;        ///< a distributed run's forces, 6 per body
   std::vector<std::size_t> active_;     ///< runs still iterating
+  std::vector<std::size_t> retry_;      ///< runs retried alone after a Newton failure
   std::vector<std::size_t> slow_runs_;  ///< runs of the last step that reached slow_iteration
   std::vector<double> run_norm_, run_previous_, run_largest_;
   std::vector<ForcePowers> run_powers_;

@@ -36,8 +36,10 @@
 /// kinds are second order and share the state (x, q, v, L) and the forces at n.
 ///
 /// Step: min(integrator.max_step or integrator.dt, explicit_step_limit()); without contacts the
-/// default cap is 100 explicit bond steps. A step whose Newton iteration does not converge
-/// (after a fresh linearisation) is halved and retried, up to 6 times, before the run fails.
+/// default cap is 100 explicit bond steps. A step whose Newton iteration does not converge is
+/// retried from the predictor after a fresh linearisation (of the fibers that did not converge
+/// alone, where fibers iterate on their own; else of everything) and, failing again, halved and
+/// retried, up to 6 times, before the run fails.
 /// Outputs come by interpolation (dense_output.hpp) and never shorten a step.
 ///
 /// Why this split (measured on bench/colliding_bed, docs in README "Methods"): ARKStep IMEX

@@ -324,5 +324,116 @@ TEST(FiberRuns, ImexIteratingFiberByFiberMatchesIteratingAllTogether) {
   EXPECT_EQ(all.stats.newton_run_iterations, all.stats.newton_iterations);
 }
 
+/// The falling fibers with the second fiber (bodies [first, last)) a hundred times stiffer from
+/// t_jump on: its implicit forces and their linearisation scaled together, so that the Newton
+/// matrix formed before t_jump is a hundred times too soft for it after.
+class StiffensAt final : public test::ForwardingSystem {
+ public:
+  StiffensAt(DemSystem& s, std::size_t first, std::size_t last, double t_jump)
+      : ForwardingSystem(s), first_(first), last_(last), t_jump_(t_jump) {}
+  void implicit_forces(double t, const State& s, Forces& out) const override {
+    ForwardingSystem::implicit_forces(t, s, out);
+    scale(t, out, 0, out.force.size());
+  }
+  bool implicit_forces_of(double t, const State& s, std::size_t first, std::size_t last,
+                          Forces& out, ForcePowers& powers) const override {
+    if (!ForwardingSystem::implicit_forces_of(t, s, first, last, out, powers)) return false;
+    scale(t, out, first, last);
+    return true;
+  }
+  bool implicit_linearisation(double t, const State& s,
+                              std::vector<LinearisationBlock>& out) const override {
+    if (!ForwardingSystem::implicit_linearisation(t, s, out)) return false;
+    scale(t, out);
+    return true;
+  }
+  bool implicit_linearisation_of(double t, const State& s, std::size_t first, std::size_t last,
+                                 std::vector<LinearisationBlock>& out) const override {
+    if (!ForwardingSystem::implicit_linearisation_of(t, s, first, last, out)) return false;
+    scale(t, out);
+    return true;
+  }
+
+ private:
+  double factor(double t) const { return t >= t_jump_ ? 100.0 : 1.0; }
+  bool inside(std::size_t i) const { return i >= first_ && i < last_; }
+  void scale(double t, Forces& f, std::size_t first, std::size_t last) const {
+    for (std::size_t i = std::max(first, first_); i < std::min(last, last_); ++i)
+      f.force[i] *= factor(t), f.torque[i] *= factor(t);
+  }
+  void scale(double t, std::vector<LinearisationBlock>& blocks) const {
+    for (LinearisationBlock& b : blocks)
+      if (inside(b.row)) b.stiffness *= factor(t), b.damping *= factor(t);
+  }
+  std::size_t first_, last_;
+  double t_jump_;
+};
+
+// A Newton failure on a kept factorisation that has grown stale in one fiber relinearises that
+// fiber alone and retries it (the other fibers keep their solution, the kept factorisations
+// stay): no relinearisation of the whole system, no shorter step, and the state of a run that
+// relinearises everything (iterating all bodies together) to the Newton tolerance.
+TEST(FiberRuns, ANewtonFailureRelinearisesOnlyTheFiberThatFailed) {
+  const CaseSpec spec =
+      parse_case(test::kFallingFibers, "falling.toml",
+                 {"materials.fiber.bond_modulus=1e10", "integrator.method=\"imex\"",
+                  "integrator.implicit_bonds=\"always\"", "run.duration=0.003"});
+  constexpr double t_jump = 1e-3, t_end = 3e-3;
+  struct Run {
+    State state;
+    SolverStats stats;
+  };
+  auto run = [&](bool by_fiber) {
+    BuiltModel model = build_model(spec);
+    DemSystem& sys = *model.system;
+    const FiberRecord& second = sys.fibers()[1];
+    StiffensAt stiffening(sys, static_cast<std::size_t>(second.first_body),
+                          static_cast<std::size_t>(second.first_body + second.elements), t_jump);
+    WithoutRuns together(sys);
+    class Both final : public test::ForwardingSystem {
+     public:
+      Both(DemSystem& d, const StiffensAt& s) : ForwardingSystem(d), s_(s) {}
+      void implicit_forces(double t, const State& st, Forces& out) const override {
+        s_.implicit_forces(t, st, out);
+      }
+      bool implicit_linearisation(double t, const State& st,
+                                  std::vector<LinearisationBlock>& out) const override {
+        return s_.implicit_linearisation(t, st, out);
+      }
+      bool implicit_forces_of(double, const State&, std::size_t, std::size_t, Forces&,
+                              ForcePowers&) const override {
+        return false;
+      }
+
+     private:
+      const StiffensAt& s_;
+    } all_together(sys, stiffening);
+    MechanicalSystem& system = by_fiber ? static_cast<MechanicalSystem&>(stiffening) : all_together;
+    auto integrator = make_integrator(model.integrator, system, sys.initial_state());
+    integrator->advance_to(t_end);
+    return Run{integrator->state(), integrator->stats()};
+  };
+  const Run fibers = run(true), all = run(false);
+  std::printf(
+      "fiber by fiber: %lld Newton failures, %lld whole and %lld single-fiber "
+      "relinearisations, %lld failed steps; together: %lld failures, %lld relinearisations\n",
+      static_cast<long long>(fibers.stats.newton_failures),
+      static_cast<long long>(fibers.stats.jacobian_evaluations),
+      static_cast<long long>(fibers.stats.run_linearisations),
+      static_cast<long long>(fibers.stats.failed_steps),
+      static_cast<long long>(all.stats.newton_failures),
+      static_cast<long long>(all.stats.jacobian_evaluations));
+  EXPECT_GE(fibers.stats.newton_failures, 1);       // the stale matrix fails at the jump
+  EXPECT_EQ(fibers.stats.jacobian_evaluations, 1);  // the first step's only
+  EXPECT_GE(fibers.stats.run_linearisations, 1);
+  EXPECT_EQ(fibers.stats.failed_steps, 0);
+  EXPECT_GE(all.stats.jacobian_evaluations, 2);  // together: the whole system again
+  const double length = 8e-3;
+  double worst = 0.0;
+  for (std::size_t i = 0; i < fibers.state.size(); ++i)
+    worst = std::max(worst, (fibers.state.x[i] - all.state.x[i]).norm());
+  EXPECT_LT(worst, 1e-6 * length);
+}
+
 }  // namespace
 }  // namespace fiberdem
