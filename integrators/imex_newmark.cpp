@@ -24,19 +24,19 @@ constexpr double inf = std::numeric_limits<double>::infinity();
 /// factorisation_age steps ago): the contact limit moves from step to step, back and forth across
 /// a few rungs, and each return to a rung is a factorisation saved. Measured on the colliding bed
 /// (bench/, E_b = 1e10, 5 ms): the hysteresis band it replaced (a factorised step kept while
-/// the limit stayed within 10 % above it) took 2,319 steps with 245 factorisations; a ladder of
-/// 0.9 with 4 kept for 200 steps 2,336 with 60 and 4 % less time. A step at or below the limit
-/// is on average 0.95 of it with 0.9, 0.975 with 0.95, but the finer ladder visits twice the
-/// rungs: 0.95 with 8 kept for 200 steps took 2,276 steps with 122 factorisations, most of them
-/// after a Newton failure forgot every kept one (a kept factorisation stale in a few fibers);
-/// since a failure relinearises only the fibers that failed, 0.95 with 16 kept for 1,000 steps
-/// takes 2,276 steps with 34 (12 for 800: 43; 0.97 with 20: 2,254 with 51). A factorisation costs
-/// about one step. The rungs' factorisations hold the masses at the orientations of their time
+/// the limit stayed within 10 % above it) took 2,319 steps with 245 factorisations, this ladder
+/// 2,336 with 60 and 4 % less time. A finer ladder takes steps closer to the limit (on average
+/// 0.975 of it with 0.95, 0.95 with 0.9) but visits twice the rungs: 0.95 with 16 kept for 1,000
+/// steps takes 2,276 steps with 34 factorisations (since a Newton failure relinearises only the
+/// fibers that failed; 122 with 8 kept before), and is 1 to 2 % slower all the same, as is 0.9
+/// with 6 kept for 400 steps (34): on this 2-core machine's shared cache, more than four kept
+/// factorisations (1.8 MB each here) cost more in memory traffic than their factorisations (each
+/// about one step). The rungs' factorisations hold the masses at the orientations of their time
 /// and the K of their fibers' last relinearisation, as one kept for many steps did before.
-constexpr double step_ladder_ratio = 0.95;
-constexpr std::size_t kept_factorisations = 16;
+constexpr double step_ladder_ratio = 0.9;
+constexpr std::size_t kept_factorisations = 4;
 constexpr std::size_t kept_bytes = std::size_t{256} << 20;
-constexpr std::int64_t factorisation_age = 1000;
+constexpr std::int64_t factorisation_age = 200;
 constexpr int max_newton_iterations = 8;
 /// The Newton sweep (from 0) at which the iteration is slow: where fibers iterate on their own,
 /// each fiber still iterating there is relinearised alone before the next step, else the whole
