@@ -301,15 +301,7 @@ class ImexNewmarkIntegrator final : public Integrator {
   /// whole colliding bed at E_b = 1e10 took 7 % of the run). Where the matrix cannot do one run
   /// alone, everything is relinearised, as before.
   void relinearise_slow_runs(double h) {
-    const double two_over_h = 2.0 / h, h2 = 0.25 * h * h;
-    for (const std::size_t g : slow_runs_) {
-      const auto [first, last] = runs_[g];
-      for (std::size_t i = first; i < last; ++i) trial_body(two_over_h, i, false);
-      if (!newton_.relinearise_run(t_ + h, trial_, first, last, 0.5 * h, h2)) {
-        relinearise_whole(h);
-        return;
-      }
-    }
+    if (!relinearise_runs_about_predictor(h, slow_runs_)) relinearise_whole(h);
   }
 
   /// The predictor's corrections u = h^2/4 (F^b_n/m, a^b_n) of body i, into u_.
@@ -322,9 +314,9 @@ class ImexNewmarkIntegrator final : public Integrator {
     for (int k = 0; k < 3; ++k) u_[6 * i + k] = h2 * ab[k], u_[6 * i + 3 + k] = h2 * alb[k];
   }
 
-  /// Runs `runs` back at the predictor of a step of h (factorised already), each relinearised
-  /// and refactorised alone about it; false where the matrix cannot do one run alone (nothing
-  /// relinearised then, the corrections of `runs` at the predictor).
+  /// Runs `runs` back at the predictor of a step of h (factorised already: its corrections and
+  /// trial state), each relinearised and refactorised alone about it; false where the matrix
+  /// cannot do one run alone (the caller then relinearises everything).
   bool relinearise_runs_about_predictor(double h, const std::vector<std::size_t>& runs) {
     const double two_over_h = 2.0 / h, h2 = 0.25 * h * h;
     for (const std::size_t g : runs) {
@@ -333,8 +325,6 @@ class ImexNewmarkIntegrator final : public Integrator {
       for (std::size_t i = first; i < last; ++i) trial_body(two_over_h, i, false);
       if (!newton_.relinearise_run(t_ + h, trial_, first, last, 0.5 * h, h2)) return false;
     }
-    rate_ = 1.0;
-    fresh_ = true;
     return true;
   }
 
@@ -747,8 +737,11 @@ class ImexNewmarkIntegrator final : public Integrator {
       // step ladder stay; a kept one that has grown stale in a few fibers no longer costs all of
       // them), else everything.
       retry_.clear();
-      if (by_run_ && !distributed() && relinearise_runs_about_predictor(h, active_))
+      if (by_run_ && !distributed() && relinearise_runs_about_predictor(h, active_)) {
         retry_ = active_;
+        rate_ = 1.0;
+        fresh_ = true;
+      }
       if (retry_.empty()) {
         for (std::size_t i = 0; i < n; ++i) predictor_correction(h2, i);
         relinearise_whole(h);

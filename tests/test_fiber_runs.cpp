@@ -326,18 +326,20 @@ TEST(FiberRuns, ImexIteratingFiberByFiberMatchesIteratingAllTogether) {
 
 /// The falling fibers with the second fiber (bodies [first, last)) a hundred times stiffer from
 /// t_jump on: its implicit forces and their linearisation scaled together, so that the Newton
-/// matrix formed before t_jump is a hundred times too soft for it after.
+/// matrix formed before t_jump is a hundred times too soft for it after. by_fiber false: no
+/// forces of a range alone (imex then iterates all bodies together, as WithoutRuns).
 class StiffensAt final : public test::ForwardingSystem {
  public:
-  StiffensAt(DemSystem& s, std::size_t first, std::size_t last, double t_jump)
-      : ForwardingSystem(s), first_(first), last_(last), t_jump_(t_jump) {}
+  StiffensAt(DemSystem& s, std::size_t first, std::size_t last, double t_jump, bool by_fiber)
+      : ForwardingSystem(s), first_(first), last_(last), t_jump_(t_jump), by_fiber_(by_fiber) {}
   void implicit_forces(double t, const State& s, Forces& out) const override {
     ForwardingSystem::implicit_forces(t, s, out);
     scale(t, out, 0, out.force.size());
   }
   bool implicit_forces_of(double t, const State& s, std::size_t first, std::size_t last,
                           Forces& out, ForcePowers& powers) const override {
-    if (!ForwardingSystem::implicit_forces_of(t, s, first, last, out, powers)) return false;
+    if (!by_fiber_ || !ForwardingSystem::implicit_forces_of(t, s, first, last, out, powers))
+      return false;
     scale(t, out, first, last);
     return true;
   }
@@ -367,6 +369,7 @@ class StiffensAt final : public test::ForwardingSystem {
   }
   std::size_t first_, last_;
   double t_jump_;
+  bool by_fiber_;
 };
 
 // A Newton failure on a kept factorisation that has grown stale in one fiber relinearises that
@@ -387,28 +390,9 @@ TEST(FiberRuns, ANewtonFailureRelinearisesOnlyTheFiberThatFailed) {
     BuiltModel model = build_model(spec);
     DemSystem& sys = *model.system;
     const FiberRecord& second = sys.fibers()[1];
-    StiffensAt stiffening(sys, static_cast<std::size_t>(second.first_body),
-                          static_cast<std::size_t>(second.first_body + second.elements), t_jump);
-    WithoutRuns together(sys);
-    class Both final : public test::ForwardingSystem {
-     public:
-      Both(DemSystem& d, const StiffensAt& s) : ForwardingSystem(d), s_(s) {}
-      void implicit_forces(double t, const State& st, Forces& out) const override {
-        s_.implicit_forces(t, st, out);
-      }
-      bool implicit_linearisation(double t, const State& st,
-                                  std::vector<LinearisationBlock>& out) const override {
-        return s_.implicit_linearisation(t, st, out);
-      }
-      bool implicit_forces_of(double, const State&, std::size_t, std::size_t, Forces&,
-                              ForcePowers&) const override {
-        return false;
-      }
-
-     private:
-      const StiffensAt& s_;
-    } all_together(sys, stiffening);
-    MechanicalSystem& system = by_fiber ? static_cast<MechanicalSystem&>(stiffening) : all_together;
+    StiffensAt system(sys, static_cast<std::size_t>(second.first_body),
+                      static_cast<std::size_t>(second.first_body + second.elements), t_jump,
+                      by_fiber);
     auto integrator = make_integrator(model.integrator, system, sys.initial_state());
     integrator->advance_to(t_end);
     return Run{integrator->state(), integrator->stats()};
