@@ -285,18 +285,24 @@ class WithoutRuns final : public test::ForwardingSystem {
   }
 };
 
+/// The falling fibers at E_b = 1e10 Pa under imex with every step implicit, for `duration` s.
+CaseSpec stiff_falling_fibers(const std::string& duration) {
+  return parse_case(test::kFallingFibers, "falling.toml",
+                    {"materials.fiber.bond_modulus=1e10", "integrator.method=\"imex\"",
+                     "integrator.implicit_bonds=\"always\"", "run.duration=" + duration});
+}
+
+/// The end of an imex run: its state and statistics.
+struct ImexRun {
+  State state;
+  SolverStats stats;
+};
+
 // Three stiff fibers (E_b = 1e10 Pa) thrown into a cylinder: imex iterating fiber by fiber
 // reaches the state of imex iterating all bodies together, to the Newton tolerance, with fewer
 // fiber iterations. Each run is built afresh (the contact history lives in the model).
 TEST(FiberRuns, ImexIteratingFiberByFiberMatchesIteratingAllTogether) {
-  const CaseSpec spec =
-      parse_case(test::kFallingFibers, "falling.toml",
-                 {"materials.fiber.bond_modulus=1e10", "integrator.method=\"imex\"",
-                  "integrator.implicit_bonds=\"always\"", "run.duration=0.006"});
-  struct Run {
-    State state;
-    SolverStats stats;
-  };
+  const CaseSpec spec = stiff_falling_fibers("0.006");
   auto run = [&](bool by_fiber) {
     BuiltModel model = build_model(spec);
     DemSystem& sys = *model.system;
@@ -304,9 +310,9 @@ TEST(FiberRuns, ImexIteratingFiberByFiberMatchesIteratingAllTogether) {
     MechanicalSystem& system = by_fiber ? static_cast<MechanicalSystem&>(sys) : together;
     auto integrator = make_integrator(model.integrator, system, sys.initial_state());
     integrator->advance_to(0.006);
-    return Run{integrator->state(), integrator->stats()};
+    return ImexRun{integrator->state(), integrator->stats()};
   };
-  const Run fibers = run(true), all = run(false);
+  const ImexRun fibers = run(true), all = run(false);
   const double length = 8e-3;
   double worst = 0.0;
   for (std::size_t i = 0; i < fibers.state.size(); ++i)
@@ -377,15 +383,8 @@ class StiffensAt final : public test::ForwardingSystem {
 // stay): no relinearisation of the whole system, no shorter step, and the state of a run that
 // relinearises everything (iterating all bodies together) to the Newton tolerance.
 TEST(FiberRuns, ANewtonFailureRelinearisesOnlyTheFiberThatFailed) {
-  const CaseSpec spec =
-      parse_case(test::kFallingFibers, "falling.toml",
-                 {"materials.fiber.bond_modulus=1e10", "integrator.method=\"imex\"",
-                  "integrator.implicit_bonds=\"always\"", "run.duration=0.003"});
+  const CaseSpec spec = stiff_falling_fibers("0.003");
   constexpr double t_jump = 1e-3, t_end = 3e-3;
-  struct Run {
-    State state;
-    SolverStats stats;
-  };
   auto run = [&](bool by_fiber) {
     BuiltModel model = build_model(spec);
     DemSystem& sys = *model.system;
@@ -395,9 +394,9 @@ TEST(FiberRuns, ANewtonFailureRelinearisesOnlyTheFiberThatFailed) {
                       by_fiber);
     auto integrator = make_integrator(model.integrator, system, sys.initial_state());
     integrator->advance_to(t_end);
-    return Run{integrator->state(), integrator->stats()};
+    return ImexRun{integrator->state(), integrator->stats()};
   };
-  const Run fibers = run(true), all = run(false);
+  const ImexRun fibers = run(true), all = run(false);
   std::printf(
       "fiber by fiber: %lld Newton failures, %lld whole and %lld single-fiber "
       "relinearisations, %lld failed steps; together: %lld failures, %lld relinearisations\n",
