@@ -300,11 +300,14 @@ struct ImexRun {
 
 // Three stiff fibers (E_b = 1e10 Pa) thrown into a cylinder: imex iterating fiber by fiber
 // reaches the state of imex iterating all bodies together, to the Newton tolerance, with fewer
-// fiber iterations. Each run is built afresh (the contact history lives in the model).
+// fiber iterations: both as close to the converged solution (a run to rtol 1e-9). Each run is
+// built afresh (the contact history lives in the model).
 TEST(FiberRuns, ImexIteratingFiberByFiberMatchesIteratingAllTogether) {
   const CaseSpec spec = stiff_falling_fibers("0.006");
-  auto run = [&](bool by_fiber) {
-    BuiltModel model = build_model(spec);
+  auto run = [&](bool by_fiber, double rtol = 0.0) {
+    CaseSpec c = spec;
+    if (rtol > 0.0) c.integrator.rtol = rtol;
+    BuiltModel model = build_model(c);
     DemSystem& sys = *model.system;
     WithoutRuns together(sys);
     MechanicalSystem& system = by_fiber ? static_cast<MechanicalSystem&>(sys) : together;
@@ -312,20 +315,27 @@ TEST(FiberRuns, ImexIteratingFiberByFiberMatchesIteratingAllTogether) {
     integrator->advance_to(0.006);
     return ImexRun{integrator->state(), integrator->stats()};
   };
-  const ImexRun fibers = run(true), all = run(false);
+  const ImexRun fibers = run(true), all = run(false), converged = run(false, 1e-9);
   const double length = 8e-3;
-  double worst = 0.0;
-  for (std::size_t i = 0; i < fibers.state.size(); ++i)
-    worst = std::max(worst, (fibers.state.x[i] - all.state.x[i]).norm());
+  const auto distance = [&](const State& a, const State& b) {
+    double worst = 0.0;
+    for (std::size_t i = 0; i < a.size(); ++i) worst = std::max(worst, (a.x[i] - b.x[i]).norm());
+    return worst / length;
+  };
+  const double apart = distance(fibers.state, all.state);
+  const double off_fibers = distance(fibers.state, converged.state);
+  const double off_all = distance(all.state, converged.state);
   std::printf(
       "fiber by fiber: %lld fiber iterations in %lld sweeps; together: %lld sweeps of "
-      "3 fibers; positions differ by %.3g of the fiber length\n",
+      "3 fibers; positions differ by %.3g of the fiber length, and from the converged ones by "
+      "%.3g and %.3g\n",
       static_cast<long long>(fibers.stats.newton_run_iterations),
       static_cast<long long>(fibers.stats.newton_iterations),
-      static_cast<long long>(all.stats.newton_iterations), worst / length);
+      static_cast<long long>(all.stats.newton_iterations), apart, off_fibers, off_all);
   EXPECT_EQ(fibers.stats.steps, all.stats.steps);
-  EXPECT_LT(worst, 1e-6 * length);
-  EXPECT_GT(worst, 0.0) << "fibers that stop iterating early cannot give the same bits";
+  EXPECT_LT(off_fibers, 5e-6);  // (the Newton tolerance's level: 2e-7 to 7e-7 seen)
+  EXPECT_LT(off_all, 5e-6);
+  EXPECT_GT(apart, 0.0) << "fibers that stop iterating early cannot give the same bits";
   EXPECT_LT(fibers.stats.newton_run_iterations, 3 * all.stats.newton_iterations);
   EXPECT_EQ(all.stats.newton_run_iterations, all.stats.newton_iterations);
 }
@@ -380,13 +390,19 @@ class StiffensAt final : public test::ForwardingSystem {
 
 // A Newton failure on a kept factorisation that has grown stale in one fiber relinearises that
 // fiber alone and retries it (the other fibers keep their solution, the kept factorisations
-// stay): no relinearisation of the whole system, no shorter step, and the state of a run that
-// relinearises everything (iterating all bodies together) to the Newton tolerance.
+// stay): no relinearisation of the whole system, no shorter step, and a state as close to the
+// converged solution (a run to rtol 1e-9) as that of a run that relinearises everything
+// (iterating all bodies together). (Compared with the converged solution, not with each other:
+// the two runs each stop within the Newton tolerance, a few 1e-6 of the length here, and agree
+// more closely than that only where round-off happens to keep them together: a change of
+// round-off alone moved them 2e-8 m apart, twice the 1e-6 of the length this test once asked.)
 TEST(FiberRuns, ANewtonFailureRelinearisesOnlyTheFiberThatFailed) {
   const CaseSpec spec = stiff_falling_fibers("0.003");
   constexpr double t_jump = 1e-3, t_end = 3e-3;
-  auto run = [&](bool by_fiber) {
-    BuiltModel model = build_model(spec);
+  auto run = [&](bool by_fiber, double rtol) {
+    CaseSpec c = spec;
+    c.integrator.rtol = rtol;
+    BuiltModel model = build_model(c);
     DemSystem& sys = *model.system;
     const FiberRecord& second = sys.fibers()[1];
     StiffensAt system(sys, static_cast<std::size_t>(second.first_body),
@@ -396,26 +412,34 @@ TEST(FiberRuns, ANewtonFailureRelinearisesOnlyTheFiberThatFailed) {
     integrator->advance_to(t_end);
     return ImexRun{integrator->state(), integrator->stats()};
   };
-  const ImexRun fibers = run(true), all = run(false);
+  const double rtol = spec.integrator.rtol;
+  const ImexRun fibers = run(true, rtol), all = run(false, rtol), converged = run(false, 1e-9);
+  const double length = 8e-3;
+  const auto error = [&](const ImexRun& r) {
+    double worst = 0.0;
+    for (std::size_t i = 0; i < r.state.size(); ++i)
+      worst = std::max(worst, (r.state.x[i] - converged.state.x[i]).norm());
+    return worst / length;
+  };
   std::printf(
       "fiber by fiber: %lld Newton failures, %lld whole and %lld single-fiber "
-      "relinearisations, %lld failed steps; together: %lld failures, %lld relinearisations\n",
+      "relinearisations, %lld failed steps; together: %lld failures, %lld relinearisations; "
+      "off the converged positions by %.3g and %.3g of the fiber length\n",
       static_cast<long long>(fibers.stats.newton_failures),
       static_cast<long long>(fibers.stats.jacobian_evaluations),
       static_cast<long long>(fibers.stats.run_linearisations),
       static_cast<long long>(fibers.stats.failed_steps),
       static_cast<long long>(all.stats.newton_failures),
-      static_cast<long long>(all.stats.jacobian_evaluations));
+      static_cast<long long>(all.stats.jacobian_evaluations), error(fibers), error(all));
   EXPECT_GE(fibers.stats.newton_failures, 1);       // the stale matrix fails at the jump
   EXPECT_EQ(fibers.stats.jacobian_evaluations, 1);  // the first step's only
   EXPECT_GE(fibers.stats.run_linearisations, 1);
   EXPECT_EQ(fibers.stats.failed_steps, 0);
   EXPECT_GE(all.stats.jacobian_evaluations, 2);  // together: the whole system again
-  const double length = 8e-3;
-  double worst = 0.0;
-  for (std::size_t i = 0; i < fibers.state.size(); ++i)
-    worst = std::max(worst, (fibers.state.x[i] - all.state.x[i]).norm());
-  EXPECT_LT(worst, 1e-6 * length);
+  // (both at the Newton tolerance's level: 3e-6 to 7e-6 seen, as round-off and the rate
+  // estimate moved them; a retry from a diverged iterate is orders of magnitude off)
+  EXPECT_LT(error(fibers), 2e-5);
+  EXPECT_LT(error(all), 2e-5);
 }
 
 }  // namespace
