@@ -349,7 +349,7 @@ class ImexNewmarkIntegrator final : public Integrator {
       return;
     }
     trial_.q[i] = turned(state_.q[i], dtheta_[i] + ut);
-    if (normalise) trial_.q[i] = unit(trial_.q[i]);
+    if (normalise) trial_.q[i] = unit_from_near_unit(trial_.q[i]);
     trial_.w[i] = angular(in, trial_inertia(i), l_base_[i]) + two_over_h * ut;
   }
   void trial_state(double h, bool normalise = false) {
@@ -362,7 +362,7 @@ class ImexNewmarkIntegrator final : public Integrator {
   /// The residual of body i at trial_ with the bond forces trial_bond_ (projected here), as
   /// -(M u - h^2/4 F^b) in delta_; returns the body's largest correction, or -1 where its force
   /// is not finite.
-  double residual(double h2, std::size_t i) {
+  [[gnu::always_inline]] double residual(double h2, std::size_t i) {
     const BodyInertia& in = inertia_[i];
     const Vec3 ux(u_[6 * i], u_[6 * i + 1], u_[6 * i + 2]);
     const Vec3 ut(u_[6 * i + 3], u_[6 * i + 4], u_[6 * i + 5]);
@@ -378,6 +378,14 @@ class ImexNewmarkIntegrator final : public Integrator {
       for (int k = 0; k < 3; ++k) d[3 + k] = h2 * t[k] - l[k];
       return std::max(ux.lpNorm<Eigen::Infinity>(), length_ * ut.lpNorm<Eigen::Infinity>());
     }
+    return constrained_residual(h2, i);
+  }
+  /// residual() of a body that is not free (out of line: rare, and its projections would
+  /// otherwise give the free bodies' path a large stack frame).
+  [[gnu::noinline]] double constrained_residual(double h2, std::size_t i) {
+    const BodyInertia& in = inertia_[i];
+    const Vec3 ux(u_[6 * i], u_[6 * i + 1], u_[6 * i + 2]);
+    const Vec3 ut(u_[6 * i + 3], u_[6 * i + 4], u_[6 * i + 5]);
     Vec3 f = trial_bond_.force[i], t = trial_bond_.torque[i];
     if (!f.allFinite() || !t.allFinite()) return -1.0;
     constrain(in, f, t);

@@ -4,6 +4,8 @@
 /// Conventions: rotation vectors are in radians; a quaternion q maps body-frame vectors to the
 /// world frame (x_world = q * x_body); world-frame angular velocity w gives dq/dt = 1/2 (0, w) q.
 
+#include <cmath>
+
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
@@ -25,6 +27,17 @@ inline Mat3 skew(const Vec3& a) {
 inline Quat unit(const Quat& q) {
   Quat u;
   u.coeffs() = q.coeffs() * (1.0 / q.coeffs().norm());
+  return u;
+}
+
+/// unit(q) for a q of unit norm to round-off (|q|^2 = 1 + e, |e| < 1e-8: a product of unit
+/// quaternions), by the series (1 + e)^-1/2 = 1 - e/2 + O(e^2), exact to round-off there and
+/// without the square root and division; other q by unit().
+inline Quat unit_from_near_unit(const Quat& q) {
+  const double e = q.coeffs().squaredNorm() - 1.0;
+  if (!(std::abs(e) < 1e-8)) return unit(q);
+  Quat u;
+  u.coeffs() = q.coeffs() * (1.0 - 0.5 * e);
   return u;
 }
 

@@ -26,6 +26,21 @@ TEST(So3, ExpMatchesAngleAxis) {
   }
 }
 
+TEST(So3, UnitFromNearUnitMatchesUnit) {
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<double> c(-1.0, 1.0);
+  for (const double e : {0.0, 3e-16, -5e-13, 9e-9, -9e-9, 2e-8, 0.3, -0.5}) {
+    for (int i = 0; i < 50; ++i) {
+      Quat q(c(rng), c(rng), c(rng), c(rng));
+      q.coeffs() *= std::sqrt(1.0 + e) / q.coeffs().norm();
+      const Quat u = unit_from_near_unit(q);
+      EXPECT_NEAR(u.coeffs().norm(), 1.0, 4e-16) << "|q|^2 - 1 = " << e;
+      EXPECT_LT((u.coeffs() - unit(q).coeffs()).lpNorm<Eigen::Infinity>(), 4e-16)
+          << "|q|^2 - 1 = " << e;
+    }
+  }
+}
+
 TEST(So3, LogInvertsExp) {
   std::mt19937 rng(12);
   for (int i = 0; i < 500; ++i) {
