@@ -697,7 +697,8 @@ class ImexNewmarkIntegrator final : public Integrator {
         // matrix may have been fresher and the contacts elsewhere) let a first correction ten
         // times too large pass, and settling beds created energy until they blew up (30 fibers,
         // AR 7, E_b = 7.9e9 Pa, contact_fraction 0.05: 0.15 J from 2e-4 J at t = 0.14 s). The
-        // cost: a second iteration of every run that moves; a floor of 0.25 on the
+        // cost: a second iteration of every run whose bond forces change much within the step (9 %
+        // of the fibers' steps on the colliding bed at E_b = 1e10); a floor of 0.25 on the
         // carried-over rate was as slow.
         const double rate = it == 0 ? 1.0 : std::min(1.0, rate_);
         const double tolerance = settings_.rtol * largest + newton_floor_;
