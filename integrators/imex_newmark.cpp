@@ -349,7 +349,7 @@ class ImexNewmarkIntegrator final : public Integrator {
       return;
     }
     trial_.q[i] = turned(state_.q[i], dtheta_[i] + ut);
-    if (normalise) trial_.q[i] = unit_from_near_unit(trial_.q[i]);
+    if (normalise) trial_.q[i] = unit(trial_.q[i]);
     trial_.w[i] = angular(in, trial_inertia(i), l_base_[i]) + two_over_h * ut;
   }
   void trial_state(double h, bool normalise = false) {

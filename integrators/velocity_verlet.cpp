@@ -81,7 +81,7 @@ void VelocityVerletIntegrator::step(double h) {
     Vec3 w_half = start.solve(l_half);
     const Quat q_mid = turned(state_.q[i], 0.5 * h * w_half);
     w_half = WorldInertia(q_mid, moments, inverse).solve(l_half);
-    trial_.q[i] = unit_from_near_unit(turned(state_.q[i], h * w_half));
+    trial_.q[i] = unit(turned(state_.q[i], h * w_half));
     trial_.w[i] =
         WorldInertia(trial_.q[i], moments, inverse).solve(l_half + 0.5 * h * forces_.torque[i]);
   }

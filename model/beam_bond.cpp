@@ -20,7 +20,7 @@ bool identity_frames(const BondEndGeometry& ga, const BondEndGeometry& gb) {
 Kinematics kinematics(const BondEndGeometry& ga, const BondEndGeometry& gb, const BondEndPose& a,
                       const BondEndPose& b) {
   Kinematics k;
-  const Quat qa = unit_from_near_unit(a.q), qb = unit_from_near_unit(b.q);
+  const Quat qa = unit(a.q), qb = unit(b.q);
   // The bond frames as quaternions, and the relative rotation A^T B as their product: no
   // rotation matrix converted back to a quaternion.
   // Fibers' bonds have identity frames: the bond frames are the body frames.

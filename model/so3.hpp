@@ -23,21 +23,18 @@ inline Mat3 skew(const Vec3& a) {
   return s;
 }
 
-/// Unit quaternion q / |q|, with one division (Eigen's normalized() divides each coefficient).
+/// Unit quaternion q / |q|. Where q is of unit norm to round-off already (|q|^2 = 1 + e,
+/// |e| < 1e-8: a product of unit quaternions, as every orientation update and bond end here), by
+/// the series (1 + e)^-1/2 = 1 - e/2 + O(e^2), exact to round-off there and without the square
+/// root and division; else with one division (Eigen's normalized() divides each coefficient).
 inline Quat unit(const Quat& q) {
-  Quat u;
-  u.coeffs() = q.coeffs() * (1.0 / q.coeffs().norm());
-  return u;
-}
-
-/// unit(q) for a q of unit norm to round-off (|q|^2 = 1 + e, |e| < 1e-8: a product of unit
-/// quaternions), by the series (1 + e)^-1/2 = 1 - e/2 + O(e^2), exact to round-off there and
-/// without the square root and division; other q by unit().
-inline Quat unit_from_near_unit(const Quat& q) {
   const double e = q.coeffs().squaredNorm() - 1.0;
-  if (!(std::abs(e) < 1e-8)) return unit(q);
   Quat u;
-  u.coeffs() = q.coeffs() * (1.0 - 0.5 * e);
+  if (std::abs(e) < 1e-8) [[likely]] {
+    u.coeffs() = q.coeffs() * (1.0 - 0.5 * e);
+  } else {
+    u.coeffs() = q.coeffs() * (1.0 / q.coeffs().norm());
+  }
   return u;
 }
 

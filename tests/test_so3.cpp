@@ -26,17 +26,23 @@ TEST(So3, ExpMatchesAngleAxis) {
   }
 }
 
-TEST(So3, UnitFromNearUnitMatchesUnit) {
+TEST(So3, UnitMatchesNormalisation) {
+  // Near unit norm (the series) and far from it (the division): within round-off of q / |q| in
+  // long double.
   std::mt19937 rng(13);
   std::uniform_real_distribution<double> c(-1.0, 1.0);
-  for (const double e : {0.0, 3e-16, -5e-13, 9e-9, -9e-9, 2e-8, 0.3, -0.5}) {
+  for (const double e : {0.0, 3e-16, -5e-13, 9e-9, -9e-9, 2e-8, 0.3, -0.5, 40.0, -1.0}) {
     for (int i = 0; i < 50; ++i) {
       Quat q(c(rng), c(rng), c(rng), c(rng));
-      q.coeffs() *= std::sqrt(1.0 + e) / q.coeffs().norm();
-      const Quat u = unit_from_near_unit(q);
+      // (e = -1: a norm of 1e-12)
+      q.coeffs() *= (e == -1.0 ? 1e-12 : std::sqrt(1.0 + e)) / q.coeffs().norm();
+      long double n2 = 0.0L;
+      for (int k = 0; k < 4; ++k) n2 += static_cast<long double>(q.coeffs()[k]) * q.coeffs()[k];
+      const Quat u = unit(q);
       EXPECT_NEAR(u.coeffs().norm(), 1.0, 4e-16) << "|q|^2 - 1 = " << e;
-      EXPECT_LT((u.coeffs() - unit(q).coeffs()).lpNorm<Eigen::Infinity>(), 4e-16)
-          << "|q|^2 - 1 = " << e;
+      for (int k = 0; k < 4; ++k)
+        EXPECT_NEAR(u.coeffs()[k], static_cast<double>(q.coeffs()[k] / std::sqrt(n2)), 4e-16)
+            << "|q|^2 - 1 = " << e;
     }
   }
 }
