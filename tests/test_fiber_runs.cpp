@@ -298,6 +298,14 @@ struct ImexRun {
   SolverStats stats;
 };
 
+/// The largest distance between the bodies' positions in a and b, as a fraction of the falling
+/// fibers' length (8 mm).
+double position_distance(const State& a, const State& b) {
+  double worst = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) worst = std::max(worst, (a.x[i] - b.x[i]).norm());
+  return worst / 8e-3;
+}
+
 // Three stiff fibers (E_b = 1e10 Pa) thrown into a cylinder: imex iterating fiber by fiber
 // reaches the state of imex iterating all bodies together, to the Newton tolerance, with fewer
 // fiber iterations: both as close to the converged solution (a run to rtol 1e-9). Each run is
@@ -316,15 +324,9 @@ TEST(FiberRuns, ImexIteratingFiberByFiberMatchesIteratingAllTogether) {
     return ImexRun{integrator->state(), integrator->stats()};
   };
   const ImexRun fibers = run(true), all = run(false), converged = run(false, 1e-9);
-  const double length = 8e-3;
-  const auto distance = [&](const State& a, const State& b) {
-    double worst = 0.0;
-    for (std::size_t i = 0; i < a.size(); ++i) worst = std::max(worst, (a.x[i] - b.x[i]).norm());
-    return worst / length;
-  };
-  const double apart = distance(fibers.state, all.state);
-  const double off_fibers = distance(fibers.state, converged.state);
-  const double off_all = distance(all.state, converged.state);
+  const double apart = position_distance(fibers.state, all.state);
+  const double off_fibers = position_distance(fibers.state, converged.state);
+  const double off_all = position_distance(all.state, converged.state);
   std::printf(
       "fiber by fiber: %lld fiber iterations in %lld sweeps; together: %lld sweeps of "
       "3 fibers; positions differ by %.3g of the fiber length, and from the converged ones by "
@@ -414,13 +416,7 @@ TEST(FiberRuns, ANewtonFailureRelinearisesOnlyTheFiberThatFailed) {
   };
   const double rtol = spec.integrator.rtol;
   const ImexRun fibers = run(true, rtol), all = run(false, rtol), converged = run(false, 1e-9);
-  const double length = 8e-3;
-  const auto error = [&](const ImexRun& r) {
-    double worst = 0.0;
-    for (std::size_t i = 0; i < r.state.size(); ++i)
-      worst = std::max(worst, (r.state.x[i] - converged.state.x[i]).norm());
-    return worst / length;
-  };
+  const auto error = [&](const ImexRun& r) { return position_distance(r.state, converged.state); };
   std::printf(
       "fiber by fiber: %lld Newton failures, %lld whole and %lld single-fiber "
       "relinearisations, %lld failed steps; together: %lld failures, %lld relinearisations; "
